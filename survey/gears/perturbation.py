@@ -1,0 +1,173 @@
+"""Closed-form perturbation solution near a primary resonance (Section 4 of
+Bahk & Parker 2013, Eqs. 17-29), vectorised over relief amounts and shapes.
+
+For mode i the first-harmonic modal forcing is (SPEC 1)
+
+    Xi_3 = v_i^T (dK^(1) x_s - E^(1)),
+
+dK^(1) = sum_n c_sn^(1) b_sn b_sn^T + c_rn^(1) b_rn b_rn^T, x_s the static
+deflection under torque plus mean TPM excitation (K0 x_s = F + E^(0)), and
+E^(1) = sum_n F_sn^(1) b_sn + F_rn^(1) b_rn. For a fixed relief shape every
+term is affine in the relief amounts A_s, A_r:
+
+    Xi_3 = p + A_s (alpha_s F_s^(0) + beta_s F_s^(1)) + (s -> r),
+
+with p, alpha, beta complex constants of the system and mode and F^(0),
+F^(1) the unit-amount excitation mean and first harmonic of planet 1's mesh.
+The peak modal amplitude is a_i = |Xi_3| / (w_i^2 zeta_i) (Eq. 29).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .modes import ModalSolution, modes
+from .parameters import GearSystem
+from .stiffness import MESHES, mesh_stiffness, mesh_timing, planet_delays
+from .tpm import GRID, excitation_harmonics
+
+__all__ = ["PEAK_OUTPUTS", "PerturbationSolution", "response_coordinates"]
+
+PEAK_OUTPUTS = ("sun_rotation_peak", "planet_rotation_peak", "planet_translation_peak")
+
+
+def response_coordinates(solution: ModalSolution, column: int) -> dict[str, float]:
+    """Physical amplitude per unit modal amplitude of the reported coordinates [m].
+
+    sun rotation |v[u_s]|; planet rotation max_n |v[u_n]|; planet translation
+    max_n sqrt(v[zeta_n]^2 + v[eta_n]^2) (a real mode moves zeta and eta in phase).
+    """
+    v = solution.vectors[:, column]
+    lm = solution.model
+    n_planets = lm.sun_mesh.shape[0]
+    planet_u = [abs(v[lm.index(f"planet{n}_u")]) for n in range(1, n_planets + 1)]
+    planet_xy = [np.hypot(v[lm.index(f"planet{n}_zeta")], v[lm.index(f"planet{n}_eta")])
+                 for n in range(1, n_planets + 1)]
+    return {
+        "sun_rotation_peak": abs(v[lm.index("sun_u")]),
+        "planet_rotation_peak": max(planet_u),
+        "planet_translation_peak": max(planet_xy),
+    }
+
+
+@dataclass(frozen=True)
+class _Coefficients:
+    p: complex  # torque-only Xi_3 [N / kg^1/2]
+    alpha: dict  # mesh -> coefficient of F^(0) [kg^-1/2]
+    beta: dict  # mesh -> coefficient of F^(1) [kg^-1/2]
+
+
+class PerturbationSolution:
+    """Perturbation solution of one system, stiffness model and rotational mode.
+
+    Parameters
+    ----------
+    system : the gear system; its relief amounts and starts are the defaults
+    stiffness_model : "fourier", "rectangular" or "constant"
+    mode : rotational mode number, 1 = lowest
+    grid : samples per mesh cycle for the TPM excitation harmonics
+
+    Notes
+    -----
+    The "with TPM" stiffness of a mesh applies when its relief amount is > 0
+    (SPEC 1), so the coefficients exist in four variants, chosen per point.
+    """
+
+    def __init__(self, system: GearSystem, stiffness_model: str = "fourier", mode: int = 1,
+                 grid: int = GRID):
+        self.system = system
+        self.stiffness_model = stiffness_model
+        self.modal = modes(system, stiffness_model)
+        self.column = self.modal.rotational(mode)
+        self.omega = float(self.modal.omega[self.column])
+        self.natural_frequency = float(self.modal.frequency[self.column])
+        self.coordinates = response_coordinates(self.modal, self.column)
+        self.grid = grid
+        lm = self.modal.model
+        v = self.modal.vectors[:, self.column]
+        k0 = self.modal.stiffness
+        force = np.zeros(len(lm.labels))
+        force[lm.index("sun_u")] = system.torque / system.sun_base_radius
+        self._x_torque = np.linalg.solve(k0, force)
+        self._phase = {m: np.exp(-2j * np.pi * planet_delays(system, m)) for m in MESHES}
+        self._b = {"sun": lm.sun_mesh, "ring": lm.ring_mesh}
+        self._x_unit = {m: np.linalg.solve(k0, self._b[m].sum(axis=0)) for m in MESHES}
+        self._beta = {m: -complex(v @ (self._phase[m] @ self._b[m])) for m in MESHES}
+        self._v = v
+        self._coefficients = {}
+
+    def _mesh_c1(self, mesh: str, with_tpm: bool) -> np.ndarray:
+        c1 = mesh_stiffness(self.system, mesh, self.stiffness_model, with_tpm).harmonics(1)[0]
+        return c1 * self._phase[mesh]
+
+    def coefficients(self, sun_tpm: bool, ring_tpm: bool) -> _Coefficients:
+        """p, alpha, beta with the "with TPM" stiffness on the flagged meshes."""
+        key = (bool(sun_tpm), bool(ring_tpm))
+        if key not in self._coefficients:
+            lm = self.modal.model
+            dk1 = lm.stiffness(self._mesh_c1("sun", key[0]), self._mesh_c1("ring", key[1]))
+            dk1 -= lm.bearing_stiffness
+            vdk = self._v @ dk1
+            self._coefficients[key] = _Coefficients(
+                p=complex(vdk @ self._x_torque),
+                alpha={m: complex(vdk @ self._x_unit[m]) for m in MESHES},
+                beta=self._beta,
+            )
+        return self._coefficients[key]
+
+    def unit_excitation(self, mesh: str, start) -> tuple[np.ndarray, np.ndarray]:
+        """(F^(0), F^(1)) [N/m] of planet 1's `mesh` per metre of relief, for relief
+        start roll angle(s) `start` [rad] (NaN: HPSTC)."""
+        s = self.system
+        start = np.asarray(start, dtype=float)
+        start = np.where(np.isnan(start), s.hpstc_roll(mesh), start)
+        tip = getattr(s, f"{mesh}_tip_roll_angle")
+        length = np.abs(tip - start) / s.mesh_cycle_roll(mesh)
+        cr, entry = mesh_timing(s, mesh)
+        bad = (length <= 0) | (length > cr / 2 + 1e-12)
+        stiffness = mesh_stiffness(s, mesh, self.stiffness_model, with_tpm=True)
+        f0, f1 = excitation_harmonics(stiffness, cr, entry, np.where(bad, cr / 4, length),
+                                      n_harmonics=1, grid=self.grid)
+        return np.where(bad, np.nan, f0), np.where(bad, np.nan, f1[..., 0])
+
+    def xi3(self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None,
+            ring_tpm_start=None) -> np.ndarray:
+        """Xi_3 [N kg^-1/2] broadcast over the arguments.
+
+        Amounts [m] and starts [rad] default to the system's own values. The
+        relief-shape work is done once per distinct start, the amounts are a
+        multiply-add (Xi_3 is affine in them). Shapes out of range give NaN.
+        """
+        s = self.system
+        amounts = {"sun": s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
+                   "ring": s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount}
+        starts = {"sun": s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start,
+                  "ring": s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start}
+        amounts = {m: np.asarray(a, dtype=float) for m, a in amounts.items()}
+        slopes = {}
+        for m in MESHES:
+            unique, inverse = np.unique(np.asarray(starts[m], dtype=float), return_inverse=True)
+            f0, f1 = self.unit_excitation(m, unique)
+            slopes[m] = (f0[inverse], f1[inverse])
+        out = None
+        for sun_tpm in (False, True):
+            for ring_tpm in (False, True):
+                c = self.coefficients(sun_tpm, ring_tpm)
+                value = c.p + sum(
+                    amounts[m] * (c.alpha[m] * slopes[m][0] + c.beta[m] * slopes[m][1])
+                    for m in MESHES)
+                chosen = ((amounts["sun"] > 0) == sun_tpm) & ((amounts["ring"] > 0) == ring_tpm)
+                out = np.where(chosen, value, 0 if out is None else out)
+        return out
+
+    def peak_modal_amplitude(self, damping_ratio=None, **relief) -> np.ndarray:
+        """a_i = |Xi_3| / (w_i^2 zeta_i) [kg^1/2 m] (Eq. 29)."""
+        zeta = self.system.damping_ratio if damping_ratio is None else damping_ratio
+        return np.abs(self.xi3(**relief)) / (self.omega**2 * np.asarray(zeta))
+
+    def peaks(self, damping_ratio=None, **relief) -> dict[str, np.ndarray]:
+        """Peak physical amplitudes [m] of PEAK_OUTPUTS at resonance (Eq. 29)."""
+        a = self.peak_modal_amplitude(damping_ratio, **relief)
+        return {name: a * self.coordinates[name] for name in PEAK_OUTPUTS}

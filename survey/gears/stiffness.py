@@ -1,0 +1,134 @@
+"""Mesh stiffness models, mesh timing and planet mesh phasing.
+
+Time t is in mesh cycles from the origin of Fig. 2 of Bahk & Parker (2013);
+k(t) = k_mean + sum_l [c_l exp(j 2 pi l t) + cc] (Eq. 13). Planet n's mesh
+lags planet 1's by a delay gamma_n (cycles): k_n(t) = k_1(t - gamma_n).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import GearSystem
+
+__all__ = [
+    "STIFFNESS_MODELS",
+    "MeshStiffness",
+    "mesh_stiffness",
+    "mesh_timing",
+    "planet_delays",
+]
+
+STIFFNESS_MODELS = ("fourier", "rectangular", "constant")
+MESHES = ("sun", "ring")
+
+
+@dataclass(frozen=True)
+class MeshStiffness:
+    """Periodic mesh stiffness of planet 1's mesh.
+
+    mean [N/m]; either a Fourier table (harmonics l = 1..L [N/m]) or a
+    rectangular wave (k_min, k_max [N/m], double-contact width [cycles] and
+    centre [cycles]), whose harmonics exist to any order in closed form.
+    """
+
+    mean: float
+    table: tuple[complex, ...] = ()
+    k_min: float = math.nan
+    k_max: float = math.nan
+    width: float = math.nan
+    centre: float = math.nan
+
+    @property
+    def is_rectangular(self) -> bool:
+        return not math.isnan(self.width)
+
+    def harmonics(self, n_harmonics: int) -> np.ndarray:
+        """Complex c_l [N/m] for l = 1..n_harmonics (zero beyond a table's end)."""
+        l_ = np.arange(1, n_harmonics + 1)
+        if self.is_rectangular:
+            # c_l = dk / T int_{zone} exp(-j 2 pi l t) dt over a zone of `width` cycles.
+            dk = self.k_max - self.k_min
+            return (dk * np.sin(np.pi * l_ * self.width) / (np.pi * l_)
+                    * np.exp(-2j * np.pi * l_ * self.centre))
+        out = np.zeros(n_harmonics, dtype=complex)
+        m = min(n_harmonics, len(self.table))
+        out[:m] = self.table[:m]
+        return out
+
+    def evaluate(self, t, delay=0.0, n_harmonics: int | None = None) -> np.ndarray:
+        """k(t - delay) [N/m] at times t [cycles].
+
+        The rectangular wave is evaluated exactly unless n_harmonics is given;
+        a Fourier table is summed over its length (or n_harmonics terms).
+        """
+        tau = np.asarray(t, dtype=float) - delay
+        if self.is_rectangular and n_harmonics is None:
+            phase = (tau - self.centre + 0.5) % 1.0 - 0.5
+            return np.where(np.abs(phase) < self.width / 2, self.k_max, self.k_min)
+        n = len(self.table) if n_harmonics is None else n_harmonics
+        c = self.harmonics(n)
+        l_ = np.arange(1, n + 1)
+        wave = np.exp(2j * np.pi * np.multiply.outer(tau, l_)) @ c
+        return self.mean + 2 * wave.real
+
+
+def mesh_timing(s: GearSystem, mesh: str) -> tuple[float, float]:
+    """(contact_ratio, entry time [cycles]) of planet 1's `mesh` ("sun" or "ring").
+
+    A tooth pair is in contact for contact_ratio cycles after it enters; a new
+    pair enters every cycle at entry + integer, which starts a double-contact
+    zone of (contact_ratio - 1) cycles. The ring zone's centre lies gamma_sr /
+    (2 pi) cycles after the sun zone's centre.
+    """
+    sun_cr = s.sun_contact_ratio
+    if mesh == "sun":
+        return sun_cr, s.sun_contact_start
+    centre = s.sun_contact_start + (sun_cr - 1) / 2 + s.gamma_sr / (2 * math.pi)
+    return s.ring_contact_ratio, (centre - (s.ring_contact_ratio - 1) / 2) % 1.0
+
+
+def planet_delays(s: GearSystem, mesh: str) -> np.ndarray:
+    """Mesh delay gamma_n [cycles, in [0, 1)] of each planet's `mesh` behind planet 1.
+
+    Parker & Lin (2004): the sun teeth reach planet n after z_s psi_n / (2 pi)
+    mesh cycles; the ring teeth, moving the other way in the carrier frame,
+    reach it -z_r psi_n / (2 pi) cycles later. With (z_s + z_r) psi_n / (2 pi)
+    an integer both meshes of a planet share the delay.
+    """
+    psi = np.asarray(s.planet_angles)
+    teeth = s.sun_teeth if mesh == "sun" else -s.ring_teeth
+    delay = (teeth * psi / (2 * np.pi)) % 1.0
+    # Snap round-off (e.g. 0.9999999999) so in-phase planets are exactly in phase.
+    delay[np.isclose(delay, 1.0, atol=1e-9) | np.isclose(delay, 0.0, atol=1e-9)] = 0.0
+    return delay
+
+
+def mesh_stiffness(s: GearSystem, mesh: str, model: str, with_tpm: bool) -> MeshStiffness:
+    """Planet 1's mesh stiffness under `model`.
+
+    fourier: Table 2 ("with TPM" columns when with_tpm) around the Table 1 mean.
+    rectangular (Section 5.4): k_max over (contact_ratio - 1) cycles centred on
+    the double-contact centre, k_min elsewhere; its mean replaces the Table 1 one.
+    constant: the mean only.
+    """
+    if mesh not in MESHES:
+        raise ValueError(f"mesh {mesh!r} is unknown: expected one of {MESHES}")
+    if model == "constant":
+        return MeshStiffness(mean=getattr(s, f"{mesh}_planet_stiffness"))
+    if model == "fourier":
+        table = getattr(s, f"{mesh}_harmonics_tpm" if with_tpm else f"{mesh}_harmonics")
+        return MeshStiffness(mean=getattr(s, f"{mesh}_planet_stiffness"), table=tuple(table))
+    if model == "rectangular":
+        cr, entry = mesh_timing(s, mesh)
+        k_min, k_max = getattr(s, f"{mesh}_stiffness_min"), getattr(s, f"{mesh}_stiffness_max")
+        width = cr - 1
+        if width > 1:
+            raise ValueError(f"parameter '{mesh}_contact_ratio' = {cr!r} is invalid for the "
+                             "rectangular model: expected <= 2 (one double-contact zone)")
+        return MeshStiffness(mean=k_min + (k_max - k_min) * width, k_min=k_min, k_max=k_max,
+                             width=width, centre=(entry + width / 2) % 1.0)
+    raise ValueError(f"stiffness_model {model!r} is unknown: expected one of {STIFFNESS_MODELS}")
