@@ -26,7 +26,7 @@ import numpy as np
 from .modes import ModalSolution, modes
 from .parameters import GearSystem
 from .stiffness import MESHES, mesh_stiffness, mesh_timing, planet_delays
-from .tpm import GRID, excitation_harmonics
+from .tpm import excitation_harmonics
 
 __all__ = ["PEAK_OUTPUTS", "PerturbationSolution", "response_coordinates"]
 
@@ -67,7 +67,6 @@ class PerturbationSolution:
     system : the gear system; its relief amounts and starts are the defaults
     stiffness_model : "fourier", "rectangular" or "constant"
     mode : rotational mode number, 1 = lowest
-    grid : samples per mesh cycle for the TPM excitation harmonics
 
     Notes
     -----
@@ -75,8 +74,7 @@ class PerturbationSolution:
     (SPEC 1), so the coefficients exist in four variants, chosen per point.
     """
 
-    def __init__(self, system: GearSystem, stiffness_model: str = "fourier", mode: int = 1,
-                 grid: int = GRID):
+    def __init__(self, system: GearSystem, stiffness_model: str = "fourier", mode: int = 1):
         self.system = system
         self.stiffness_model = stiffness_model
         self.modal = modes(system, stiffness_model)
@@ -84,7 +82,6 @@ class PerturbationSolution:
         self.omega = float(self.modal.omega[self.column])
         self.natural_frequency = float(self.modal.frequency[self.column])
         self.coordinates = response_coordinates(self.modal, self.column)
-        self.grid = grid
         lm = self.modal.model
         v = self.modal.vectors[:, self.column]
         k0 = self.modal.stiffness
@@ -129,7 +126,7 @@ class PerturbationSolution:
         bad = (length <= 0) | (length > cr / 2 + 1e-12)
         stiffness = mesh_stiffness(s, mesh, self.stiffness_model, with_tpm=True)
         f0, f1 = excitation_harmonics(stiffness, cr, entry, np.where(bad, cr / 4, length),
-                                      n_harmonics=1, grid=self.grid)
+                                      n_harmonics=1)
         return np.where(bad, np.nan, f0), np.where(bad, np.nan, f1[..., 0])
 
     def xi3(self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None,

@@ -17,9 +17,6 @@ from .stiffness import MeshStiffness
 
 __all__ = ["excitation_harmonics", "pair_relief", "pairs_in_contact", "relief_profile"]
 
-GRID = 4096  # samples per mesh cycle for the excitation's Fourier coefficients
-
-
 def relief_profile(tau, contact_ratio: float, length) -> np.ndarray:
     """Relief h [per unit amount] of a pair `tau` cycles after it entered.
 
@@ -54,17 +51,17 @@ def pair_relief(t, contact_ratio: float, entry: float, length) -> np.ndarray:
 
 
 def excitation_harmonics(stiffness: MeshStiffness, contact_ratio: float, entry: float,
-                         length, n_harmonics: int = 1, grid: int = GRID):
-    """Mean and harmonics of F(t) = sum_b k_b h_b for a unit relief amount.
+                         length, n_harmonics: int = 1):
+    """Mean and harmonics of F(t) = sum_b k_b h_b for a unit relief amount, exactly.
 
     Parameters
     ----------
     stiffness : planet 1's mesh stiffness (the "with TPM" one) [N/m]
     contact_ratio : [1]
     entry : entry time of a new pair [mesh cycles]
-    length : relief length(s) [mesh cycles], scalar or array of shapes
+    length : relief length(s) [mesh cycles], scalar or array of shapes, each
+        in (0, contact_ratio / 2]
     n_harmonics : number L of harmonics
-    grid : midpoint samples per mesh cycle
 
     Returns
     -------
@@ -74,11 +71,62 @@ def excitation_harmonics(stiffness: MeshStiffness, contact_ratio: float, entry: 
 
     Notes
     -----
-    Everything is linear in the amount, so F for amount A is A times this.
+    All pairs are alike, so the period integral of sum_b k_b h_b equals the
+    integral over one pair's life, tau in [0, contact_ratio), of
+    w(tau) h(tau) exp(-j 2 pi l tau) with w = k / n. Between the points where
+    n(t) steps, w is a trigonometric polynomial (Fourier) or a constant
+    (rectangular, whose steps sit where n steps), so the running integrals
+    P_q(x) = int_0^x tau^q w exp(-j 2 pi l tau), q = 0, 1, are closed-form and
+    h = 1 - tau/L (entering) and 1 - (cr - tau)/L (leaving) give
+    F = P_0(L) - P_1(L)/L + (1 - cr/L) [P_0(cr) - P_0(cr - L)] + [P_1(cr) - P_1(cr - L)]/L.
+    Only P at L and cr - L depends on the shape, which makes a survey over
+    relief starts cheap. Everything is linear in the amount.
     """
-    t = (np.arange(grid) + 0.5) / grid
-    share = stiffness.evaluate(t) / pairs_in_contact(t, contact_ratio, entry)
-    l_ = np.arange(n_harmonics + 1)
-    weights = share[:, None] * np.exp(-2j * np.pi * np.outer(t, l_)) / grid  # (G, L+1)
-    coeffs = pair_relief(t, contact_ratio, entry, length) @ weights
+    length = np.asarray(length, dtype=float)
+    cr = contact_ratio
+    whole = np.arange(1, int(np.ceil(cr)))
+    edges = np.unique(np.concatenate([[0.0, cr], whole, cr - whole]))
+    mid = (edges[:-1] + edges[1:]) / 2
+    share = 1.0 / pairs_in_contact(entry + mid, cr, entry)  # k_b = k / n
+    if stiffness.is_rectangular:
+        orders = np.array([0])
+        weight = (stiffness.evaluate(entry + mid) * share)[:, None]
+    else:
+        c = stiffness.harmonics(len(stiffness.table))
+        orders = np.arange(-c.size, c.size + 1)
+        kappa = np.concatenate([np.conj(c[::-1]), [stiffness.mean], c])
+        weight = share[:, None] * kappa * np.exp(2j * np.pi * orders * entry)  # w(tau) pieces
+    harmonic = np.arange(n_harmonics + 1)
+    freq = orders[:, None] - harmonic[None, :]  # exp(j 2 pi freq tau) under the integral
+    at_edges = [_primitive(q, edges, freq) for q in (0, 1)]  # (edges, orders, L+1)
+    pieces = [np.einsum("km,kml->kl", weight, p[1:] - p[:-1]) for p in at_edges]
+    running = [np.concatenate([np.zeros((1, harmonic.size)), np.cumsum(p, axis=0)])
+               for p in pieces]
+
+    def integral_to(x):
+        piece = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, mid.size - 1)
+        out = []
+        for q in (0, 1):
+            partial = _primitive(q, x, freq) - at_edges[q][piece]
+            out.append(running[q][piece] + np.einsum("pm,pml->pl", weight[piece], partial))
+        return out
+
+    flat = length.reshape(-1, 1)
+    p0_l, p1_l = integral_to(flat[:, 0])
+    p0_r, p1_r = integral_to(cr - flat[:, 0])
+    p0_end, p1_end = running[0][-1], running[1][-1]
+    coeffs = p0_l - p1_l / flat + (1 - cr / flat) * (p0_end - p0_r) + (p1_end - p1_r) / flat
+    coeffs *= np.exp(-2j * np.pi * harmonic * entry)
+    coeffs = coeffs.reshape(length.shape + (n_harmonics + 1,))
     return coeffs[..., 0].real, coeffs[..., 1:]
+
+
+def _primitive(q, tau, freq):
+    """Antiderivative of tau^q exp(j 2 pi freq tau), q in {0, 1}; shape tau.shape + freq.shape."""
+    tau = np.asarray(tau, dtype=float)[..., None, None]
+    omega = 2 * np.pi * freq
+    safe = np.where(freq == 0, 1.0, omega)
+    wave = np.exp(1j * safe * tau)
+    if q == 0:
+        return np.where(freq == 0, tau, wave / (1j * safe))
+    return np.where(freq == 0, tau**2 / 2, wave * (tau / (1j * safe) + 1 / safe**2))

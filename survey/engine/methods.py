@@ -1,0 +1,212 @@
+"""Survey methods: what each computes on a block of the grid, its outputs with
+units, which axes it vectorises, and a cost model for sizing blocks.
+
+A block is computed group by group: a group fixes every axis the method
+cannot vectorise (a new GearSystem each), and spans the vectorised axes in
+one numpy call. A group that raises becomes NaN with status "failed" and its
+message; the other groups go on.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..gears import MODE_TYPES, PARAMETERS, PEAK_OUTPUTS, PerturbationSolution, modes
+from ..gears.parameters import Parameter
+
+__all__ = ["METHODS", "METHOD_PARAMETERS", "BlockResult", "Method", "Output"]
+
+POINT_PENDING, POINT_OK, POINT_FAILED = 0, 1, 2
+
+
+def _positive_int(v):
+    return v >= 1
+
+
+METHOD_PARAMETERS: dict[str, Parameter] = {
+    p.name: p
+    for p in (
+        Parameter("mode", "1", "int", "rotational mode number (1 = lowest)", "an integer >= 1",
+                  _positive_int),
+        Parameter("mesh_frequency", "Hz", "float", "mesh frequency", "> 0", lambda v: v > 0),
+        Parameter("cycles", "1", "int", "mesh cycles simulated per speed point (settle + record)",
+                  "an integer >= 1", _positive_int),
+        Parameter("record_cycles", "1", "int", "mesh cycles recorded at the end of each point",
+                  "an integer >= 1", _positive_int),
+    )
+}
+
+
+@dataclass(frozen=True)
+class Output:
+    """One output variable: name, units, long_name; extra trailing dims; dtype."""
+
+    name: str
+    units: str
+    long_name: str
+    extra_dims: tuple[str, ...] = ()
+    dtype: str = "float64"
+
+
+@dataclass
+class BlockResult:
+    """Arrays of one block (block shape + extra dims), point status and messages."""
+
+    outputs: dict
+    status: np.ndarray
+    messages: list
+
+    @property
+    def n_failed(self) -> int:
+        return int((self.status == POINT_FAILED).sum())
+
+
+class Method:
+    """Base class: subclasses set name, parameters, outputs, vector_axes and
+    implement compute_group; costs are seconds on one core (measured, rounded)."""
+
+    name = ""
+    parameters: dict = {}
+    outputs: tuple[Output, ...] = ()
+    vector_axes: frozenset = frozenset()
+    group_cost = 1e-3  # one GearSystem: modes and set-up [s]
+    point_cost = 1e-7  # one point of the vectorised axes [s]
+
+    def extra_coords(self, spec) -> dict:
+        return {}
+
+    def check(self, spec) -> None:
+        """Raise ValueError for a spec the method cannot run (beyond parameter rules)."""
+
+    def cost(self, chunks: dict) -> float:
+        """Estimated seconds of a block with these chunk sizes per axis."""
+        groups = math.prod(n for a, n in chunks.items() if a not in self.vector_axes)
+        points = math.prod(n for a, n in chunks.items() if a in self.vector_axes)
+        return groups * (self.group_cost + points * self.point_cost)
+
+    def empty(self, spec, values: dict, point_status: int) -> BlockResult:
+        """A block of missing values (NaN, "") with every point at `point_status`."""
+        shape = tuple(len(v) for v in values.values())
+        extra = {d: len(c) for d, c in self.extra_coords(spec).items()}
+        outputs = {}
+        for out in self.outputs:
+            full = shape + tuple(extra[d] for d in out.extra_dims)
+            outputs[out.name] = np.full(full, "" if out.dtype == "str" else np.nan,
+                                        dtype=object if out.dtype == "str" else out.dtype)
+        return BlockResult(outputs, np.full(shape, point_status, dtype=np.int8), [])
+
+    def compute(self, spec, values: dict) -> BlockResult:
+        """Evaluate a block: `values` maps each grid axis to its values in the block."""
+        axes = list(values)
+        result_block = self.empty(spec, values, POINT_OK)
+        outputs, status, messages = (result_block.outputs, result_block.status,
+                                     result_block.messages)
+        base = spec.base_system()
+        group_axes = [a for a in axes if a not in self.vector_axes]
+        vec_axes = [a for a in axes if a in self.vector_axes]
+        sub_shape = tuple(len(values[a]) for a in vec_axes)
+        arrays = {a: np.reshape(values[a], [-1 if b == a else 1 for b in vec_axes])
+                  for a in vec_axes}
+        for combo in itertools.product(*(range(len(values[a])) for a in group_axes)):
+            index = tuple(combo[group_axes.index(a)] if a in group_axes else slice(None)
+                          for a in axes)
+            fixed = {a: _scalar(values[a][i]) for a, i in zip(group_axes, combo, strict=True)}
+            try:
+                system = base.replace(**{k: v for k, v in fixed.items() if k in PARAMETERS})
+                method_values = {k: fixed.get(k, spec.method_value(k)) for k in self.parameters}
+                result = self.compute_group(spec, system, method_values, arrays)
+            except Exception as err:  # noqa: BLE001 - a failed point must not stop the survey
+                status[index] = POINT_FAILED
+                where = ", ".join(f"{k}={v!r}" for k, v in fixed.items()) or "all points"
+                messages.append(f"{where}: {type(err).__name__}: {err}")
+                continue
+            bad = np.broadcast_to(result.pop("_invalid", False), sub_shape)
+            for name, value in result.items():
+                target = outputs[name][index]
+                target[...] = np.broadcast_to(value, sub_shape + target.shape[len(sub_shape):])
+            if np.any(bad):
+                status[index] = np.where(bad, POINT_FAILED, status[index])
+                messages.append(f"{int(bad.sum())} point(s) with an invalid relief shape")
+        return result_block
+
+    def compute_group(self, spec, system, method_values: dict, arrays: dict) -> dict:
+        raise NotImplementedError
+
+
+def _scalar(v):
+    return v.item() if isinstance(v, np.generic) else v
+
+
+class ModesMethod(Method):
+    """Natural frequencies and mode types of the mean-stiffness model (Eq. 17)."""
+
+    name = "modes"
+    parameters = {}
+    outputs = (
+        Output("natural_frequency", "Hz", "natural frequency", ("mode_index",)),
+        Output("mode_type", "1", "mode type (" + ", ".join(MODE_TYPES) + ")", ("mode_index",),
+               dtype="str"),
+    )
+    group_cost = 3e-4
+
+    def extra_coords(self, spec):
+        base = spec.base_system()
+        constrained = {"ring_fixed", "carrier_rotation_fixed"} & set(spec.grid)
+        n = 9 + 3 * base.n_planets if constrained else len(modes(base).frequency)
+        return {"mode_index": np.arange(1, n + 1)}
+
+    def compute_group(self, spec, system, method_values, arrays):
+        solution = modes(system, spec.stiffness_model)
+        return {"natural_frequency": _pad(solution.frequency, np.nan, spec, self),
+                "mode_type": _pad(np.array(solution.types, dtype=object), "", spec, self)}
+
+
+def _pad(values, fill, spec, method):
+    n = len(method.extra_coords(spec)["mode_index"])
+    out = np.full(n, fill, dtype=values.dtype)
+    out[: len(values)] = values
+    return out
+
+
+class PerturbationMethod(Method):
+    """Peak resonant response from the perturbation solution (Eqs. 28-29)."""
+
+    name = "perturbation"
+    parameters = {"mode": 1}
+    outputs = (
+        Output("natural_frequency", "Hz", "natural frequency of the resonant mode"),
+        Output("sun_rotation_peak", "m", "peak sun rotational deflection u_s at resonance"),
+        Output("planet_rotation_peak", "m", "peak planet rotational deflection u_n at resonance"),
+        Output("planet_translation_peak", "m",
+               "peak planet translational deflection at resonance"),
+    )
+    vector_axes = frozenset({"sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start",
+                             "ring_tpm_start", "damping_ratio"})
+    group_cost = 3e-3
+    point_cost = 1e-7
+
+    def check(self, spec):
+        base = spec.base_system()
+        available = modes(base, spec.stiffness_model).types.count("rotational")
+        wanted = spec.grid.get("mode", [spec.method_value("mode")])
+        for m in wanted:
+            if m > available:
+                raise ValueError(f"parameter 'mode' = {int(m)!r} is out of range: expected 1 to "
+                                 f"{available} (rotational modes of {spec.system!r})")
+
+    def compute_group(self, spec, system, method_values, arrays):
+        solution = PerturbationSolution(system, spec.stiffness_model, method_values["mode"])
+        relief = {k: arrays[k] for k in ("sun_tpm_amount", "sun_tpm_start", "ring_tpm_amount",
+                                         "ring_tpm_start") if k in arrays}
+        peaks = solution.peaks(arrays.get("damping_ratio"), **relief)
+        result = {name: peaks[name] for name in PEAK_OUTPUTS}
+        result["natural_frequency"] = solution.natural_frequency
+        result["_invalid"] = np.isnan(peaks["sun_rotation_peak"])
+        return result
+
+
+METHODS: dict[str, Method] = {m.name: m for m in (ModesMethod(), PerturbationMethod())}

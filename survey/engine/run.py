@@ -1,0 +1,152 @@
+"""Running a survey: check everything, write the template (or resume), run the
+blocks that are not done on the chosen scheduler with progress, and record
+the run. Bad input raises before anything is written."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import functools
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .blocks import BlockLayout, plan_blocks
+from .methods import METHODS, POINT_FAILED
+from .schedulers import check_scheduler, open_executor
+from .spec import Spec, SpecError, load_spec, parse_spec
+from .store import (
+    BLOCK_DONE,
+    BLOCK_FAILED,
+    BLOCK_PARTIAL,
+    FINISHED,
+    create_store,
+    finish_store,
+    open_store_for,
+    read_block_status,
+    write_block,
+)
+
+__all__ = ["RunSummary", "default_store", "prepare", "run_block", "run_survey"]
+
+
+@dataclass
+class RunSummary:
+    """What a run did: block and point counts, failures with messages, time [s]."""
+
+    store: Path
+    n_blocks: int
+    n_points: int
+    computed_blocks: int = 0
+    resumed_blocks: int = 0
+    failed_blocks: int = 0
+    failed_points: int = 0
+    lost_blocks: int = 0
+    seconds: float = 0.0
+    messages: list = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.failed_blocks == 0 and self.failed_points == 0 and self.lost_blocks == 0
+
+
+def default_store(spec: Spec) -> Path:
+    """store/<name>.zarr in the working directory (SPEC 2)."""
+    return Path("store") / f"{spec.name}.zarr"
+
+
+def prepare(spec_path, store=None, scheduler="local", workers=None, overwrite=False):
+    """Check spec, method, scheduler and store; raise SpecError or StoreMismatch
+    before anything is written. Returns (spec, layout, store path, resume)."""
+    spec = load_spec(spec_path)
+    method = METHODS[spec.method]
+    try:
+        method.check(spec)
+        check_scheduler(scheduler, workers)
+    except ValueError as err:
+        raise SpecError(str(err)) from None
+    layout = plan_blocks(spec.grid, spec.shape, method)
+    store = Path(store) if store is not None else default_store(spec)
+    resume = open_store_for(store, spec, overwrite)
+    return spec, layout, store, resume
+
+
+@functools.lru_cache(maxsize=8)
+def _spec(text: str) -> Spec:
+    return parse_spec(text)
+
+
+def run_block(task) -> tuple[int, int, int, str]:
+    """Compute and write one block; runs on a worker.
+
+    task = (store, spec_text, chunks, block). Returns (block, status,
+    failed points, message). An exception inside the method is recorded as a
+    failed block with NaN outputs, never raised.
+    """
+    store, text, chunks, block = task
+    spec = _spec(text)
+    layout = BlockLayout(tuple(spec.grid), spec.shape, tuple(chunks))
+    values = {a: v[s] for (a, v), s in zip(spec.grid.items(), layout.region(block), strict=True)}
+    method = METHODS[spec.method]
+    start = time.perf_counter()
+    try:
+        result = method.compute(spec, values)
+        status = BLOCK_PARTIAL if result.n_failed else BLOCK_DONE
+        message = "; ".join(result.messages)
+    except Exception as err:  # noqa: BLE001 - recorded in the store, the survey goes on
+        result = method.empty(spec, values, POINT_FAILED)
+        status, message = BLOCK_FAILED, f"{type(err).__name__}: {err}"
+    write_block(store, layout, block, result, status, message, time.perf_counter() - start)
+    return block, status, result.n_failed, message
+
+
+def run_survey(spec_path, store=None, scheduler="local", workers=None, overwrite=False,
+               progress=True, log=sys.stderr) -> RunSummary:
+    """Run (or resume) the survey of `spec_path`; see SPEC section 2."""
+    spec, layout, store, resume = prepare(spec_path, store, scheduler, workers, overwrite)
+    method = METHODS[spec.method]
+    started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    clock = time.perf_counter()
+    if not resume:
+        create_store(store, spec, method, layout)
+    status, _ = read_block_status(store)
+    pending = [b for b in range(layout.n_blocks) if status[b] not in FINISHED]
+    summary = RunSummary(store=store, n_blocks=layout.n_blocks, n_points=spec.size,
+                         resumed_blocks=layout.n_blocks - len(pending))
+    print(f"{spec.name}: {spec.method} over {spec.size:,} points "
+          f"({' x '.join(f'{a} {n}' for a, n in zip(spec.grid, spec.shape, strict=True))}) "
+          f"in {layout.n_blocks:,} blocks; {summary.resumed_blocks:,} already done; "
+          f"store {store}", file=log)
+    tasks = [(str(store), spec.text, layout.chunks, b) for b in pending]
+    with open_executor(scheduler, workers) as executor:
+        print(f"running on {executor.description}"
+              + (f"; dashboard {executor.dashboard}" if executor.dashboard else ""), file=log)
+        done_points = spec.size - sum(layout.size(b) for b in pending)
+        bar = tqdm(total=spec.size, initial=done_points, unit="pt", unit_scale=True,
+                   disable=not progress, file=log, smoothing=0.1, desc=spec.name)
+        for task, outcome in executor.results(run_block, tasks):
+            block = task[-1]
+            bar.update(layout.size(block))
+            if isinstance(outcome, BaseException):  # worker lost beyond retries
+                summary.lost_blocks += 1
+                summary.messages.append(f"block {block}: lost: {outcome!r}")
+                continue
+            _, block_status, failed_points, message = outcome
+            summary.computed_blocks += 1
+            summary.failed_points += failed_points
+            if block_status == BLOCK_FAILED:
+                summary.failed_blocks += 1
+            if message:
+                summary.messages.append(f"block {block}: {message}")
+        bar.close()
+    summary.seconds = time.perf_counter() - clock
+    finish_store(store, {"started": started,
+                         "finished": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+                         "scheduler": scheduler, "workers": workers,
+                         "computed_blocks": summary.computed_blocks,
+                         "failed_blocks": summary.failed_blocks,
+                         "failed_points": summary.failed_points,
+                         "lost_blocks": summary.lost_blocks, "seconds": summary.seconds})
+    return summary

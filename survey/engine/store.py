@@ -1,0 +1,218 @@
+"""The survey store: a zarr 3 group that `xarray.open_zarr` reads.
+
+A template is written first (coordinates, attrs, empty variables chunked
+exactly like the blocks); each task then writes its own chunk-aligned region
+and, last, its entry of `block_status`, so a block is done only once all of
+its data is on disk. Writes are idempotent: a task that runs twice writes the
+same bytes twice.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import importlib.metadata
+import json
+import shutil
+import subprocess
+import warnings
+from pathlib import Path
+
+import dask.array as da
+import numpy as np
+import xarray as xr
+import zarr
+
+from .. import __version__
+from ..gears import PARAMETERS
+from .blocks import BlockLayout
+from .methods import METHOD_PARAMETERS, POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult
+
+__all__ = [
+    "BLOCK_DONE",
+    "BLOCK_FAILED",
+    "BLOCK_PARTIAL",
+    "BLOCK_PENDING",
+    "StoreMismatch",
+    "create_store",
+    "finish_store",
+    "open_store_for",
+    "read_block_status",
+    "write_block",
+]
+
+BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED = 0, 1, 2, 3
+BLOCK_MEANINGS = "pending done done_with_failed_points failed"
+FINISHED = (BLOCK_DONE, BLOCK_PARTIAL)  # not computed again on resume
+_DEPENDENCIES = ("numpy", "scipy", "dask", "distributed", "xarray", "zarr")
+
+
+class StoreMismatch(ValueError):
+    """The store at the path was made from another spec."""
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Consolidated metadata is not yet in the zarr 3 spec; zarr warns on every write."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+        yield
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def _git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).parent, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return out.stdout.strip() if out.returncode == 0 else ""
+
+
+def _versions() -> dict:
+    found = {}
+    for name in _DEPENDENCIES:
+        try:
+            found[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            found[name] = ""
+    return found
+
+
+def _axis_attrs(name: str) -> dict:
+    p = PARAMETERS.get(name) or METHOD_PARAMETERS[name]
+    return {"units": p.unit, "long_name": p.description}
+
+
+def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
+    axes = list(spec.grid)
+    coords = {a: xr.Variable(a, np.asarray(v), attrs=_axis_attrs(a)) for a, v in spec.grid.items()}
+    extra = method.extra_coords(spec)
+    for dim, values in extra.items():
+        coords[dim] = xr.Variable(dim, values, attrs={"units": "1", "long_name": "mode number"})
+    data = {}
+    for out in method.outputs:
+        if out.dtype == "str":
+            continue  # variable-length strings are created with zarr directly (see below)
+        shape = spec.shape + tuple(len(extra[d]) for d in out.extra_dims)
+        chunks = layout.chunks + tuple(len(extra[d]) for d in out.extra_dims)
+        data[out.name] = xr.Variable(axes + list(out.extra_dims),
+                                     da.full(shape, np.nan, chunks=chunks, dtype=out.dtype),
+                                     attrs={"units": out.units, "long_name": out.long_name})
+    data["point_status"] = xr.Variable(
+        axes, da.zeros(spec.shape, chunks=layout.chunks, dtype=np.int8),
+        attrs={"units": "1", "long_name": "status of each design point",
+               "flag_values": [POINT_PENDING, POINT_OK, POINT_FAILED],
+               "flag_meanings": "pending ok failed"})
+    n = layout.n_blocks
+    data["block_status"] = xr.Variable(
+        "block", da.zeros(n, chunks=1, dtype=np.int8),
+        attrs={"units": "1", "long_name": "status of each block (task)",
+               "flag_values": [BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED],
+               "flag_meanings": BLOCK_MEANINGS})
+    data["block_failed_points"] = xr.Variable(
+        "block", da.zeros(n, chunks=1, dtype=np.int64),
+        attrs={"units": "1", "long_name": "failed design points in each block"})
+    data["block_seconds"] = xr.Variable(
+        "block", da.full(n, np.nan, chunks=1), attrs={"units": "s", "long_name":
+                                                     "compute time of each block"})
+    attrs = {
+        "title": f"gear-survey {spec.name}",
+        "spec_name": spec.name, "spec_text": spec.text, "spec_hash": spec.hash,
+        "method": spec.method, "system": spec.system, "stiffness_model": spec.stiffness_model,
+        "package_version": __version__, "git_commit": _git_commit(),
+        "dependency_versions": json.dumps(_versions()),
+        "created": _now(), "block_axes": axes, "block_chunks": list(layout.chunks),
+        "n_points": spec.size, "n_blocks": n, "runs": "[]", "template_complete": False,
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def create_store(path, spec, method, layout: BlockLayout) -> None:
+    """Write the empty store (template) at `path`, replacing anything there."""
+    path = Path(path)
+    if path.exists():
+        shutil.rmtree(path)
+    with _quiet():
+        _template(spec, method, layout).to_zarr(path, mode="w", compute=False, zarr_format=3,
+                                                consolidated=False)
+        group = zarr.open_group(path, mode="r+")
+        extra = method.extra_coords(spec)
+        strings = [(o.name, list(spec.grid) + list(o.extra_dims), o.units, o.long_name,
+                    layout.chunks + tuple(len(extra[d]) for d in o.extra_dims))
+                   for o in method.outputs if o.dtype == "str"]
+        strings.append(("block_error", ["block"], "1", "error message of each block", (1,)))
+        for name, dims, units, long_name, chunks in strings:
+            shape = tuple(len(spec.grid[d]) if d in spec.grid else len(extra.get(d, ()))
+                          for d in dims)
+            if name == "block_error":
+                shape = (layout.n_blocks,)
+            array = group.create_array(name, shape=shape, chunks=chunks, dtype=str,
+                                       fill_value="", dimension_names=dims)
+            array.attrs.update({"units": units, "long_name": long_name})
+        group.attrs["template_complete"] = True
+        zarr.consolidate_metadata(path)
+
+
+def open_store_for(path, spec, overwrite: bool) -> bool:
+    """Check an existing store against `spec`.
+
+    Returns True if the store can be resumed, False if it must be created
+    (absent, an unfinished template, or --overwrite). Raises StoreMismatch if
+    it was made from another spec and overwrite is False; nothing is touched.
+    """
+    path = Path(path)
+    if not path.exists():
+        return False
+    try:
+        attrs = zarr.open_group(path, mode="r").attrs
+    except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
+        attrs = None
+    if attrs is None or "spec_hash" not in attrs:
+        if overwrite:
+            return False
+        raise StoreMismatch(f"--store {str(path)!r} exists and is not a gear-survey store: "
+                            "expected a new path, or --overwrite to replace it")
+    if attrs["spec_hash"] != spec.hash:
+        if overwrite:
+            return False
+        raise StoreMismatch(
+            f"--store {str(path)!r} holds survey {attrs.get('spec_name')!r} made from another "
+            f"spec (hash {attrs['spec_hash'][:12]}, this spec {spec.hash[:12]}): expected the "
+            "same spec to resume, or --overwrite to replace it")
+    return bool(attrs.get("template_complete")) and not overwrite
+
+
+def write_block(path, layout: BlockLayout, block: int, result: BlockResult,
+                status: int, message: str, seconds: float) -> None:
+    """Write block `block`'s region, then its status entry (the commit mark)."""
+    group = zarr.open_group(path, mode="r+")
+    region = layout.region(block)
+    for name, values in result.outputs.items():
+        target = group[name]
+        target[region + (slice(None),) * (target.ndim - len(region))] = values
+    group["point_status"][region] = result.status
+    group["block_failed_points"][block:block + 1] = result.n_failed
+    group["block_error"][block:block + 1] = np.array([message[:2000]], dtype=object)
+    group["block_seconds"][block:block + 1] = seconds
+    group["block_status"][block:block + 1] = status
+
+
+def read_block_status(path) -> tuple[np.ndarray, dict]:
+    """block_status and the store's attrs, reading nothing else."""
+    group = zarr.open_group(path, mode="r")
+    return group["block_status"][:], dict(group.attrs)
+
+
+def finish_store(path, run_record: dict) -> None:
+    """Append a run record to attrs and refresh the consolidated metadata."""
+    with _quiet():
+        group = zarr.open_group(path, mode="r+")
+        runs = json.loads(group.attrs.get("runs", "[]"))
+        runs.append(run_record)
+        group.attrs["runs"] = json.dumps(runs)
+        group.attrs["finished"] = run_record.get("finished", "")
+        zarr.consolidate_metadata(path)
