@@ -159,6 +159,76 @@ class PerturbationSolution:
                 out = np.where(chosen, value, 0 if out is None else out)
         return out
 
+    def static_deflection(self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None,
+                          ring_tpm_start=None) -> np.ndarray:
+        """x_s [m]: K0 x_s = F + E^(0) for scalar relief (defaults: the system's own)."""
+        s = self.system
+        relief = {"sun": (s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
+                          s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start),
+                  "ring": (s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount,
+                           s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start)}
+        x = self._x_torque.copy()
+        for m, (amount, start) in relief.items():
+            if amount > 0:
+                x += amount * float(self.unit_excitation(m, start)[0]) * self._x_unit[m]
+        return x
+
+    def frequency_response(self, amplitude, damping_ratio=None, **relief) -> dict:
+        """Amplitude-frequency curve of Eq. (28) near the resonance, with tooth separation.
+
+        Parameters
+        ----------
+        amplitude : modal amplitudes a [kg^1/2 m], 0 < a <= the peak (Eq. 29)
+        damping_ratio : zeta [1] (default: the system's)
+        relief : scalar sun/ring TPM amount [m] and start [rad] (defaults: the system's)
+
+        Returns
+        -------
+        dict with "lower" and "upper" mesh frequency [Hz] of the two branches,
+        "backbone" [Hz], "contact_loss" (largest fraction of a mesh cycle with
+        a mesh out of contact) [1], and PEAK_OUTPUTS-named physical amplitudes [m].
+
+        Notes
+        -----
+        Steady state of Eq. (26): w = w_i + [chi_1 +/- sqrt(|Xi_3|^2 - (w_i^2 a zeta)^2)]
+        / (w_i a). The separation terms (Xi_1 a / 2 + Xi_2 = chi_1, Eq. 27-28) use the
+        closed form of the tooth separation function in phase with the mesh
+        deflection, as in ref. [30]: mesh n carries mean force P_n and oscillates
+        by k_n d_n a cos(phi), d_n = b_n . v_i; it separates where the force
+        would be negative, over the phase interval |phi - pi| < beta_n,
+        cos(beta_n) = P_n / (k_n |d_n| a). The first harmonic of the lost force
+        gives chi_1 = -a sum_n k_n d_n^2 (beta_n - sin(beta_n) cos(beta_n)) / (2 pi),
+        a softening backbone; without separation the curve is the linear one.
+        """
+        s = self.system
+        zeta = s.damping_ratio if damping_ratio is None else damping_ratio
+        a = np.asarray(amplitude, dtype=float)
+        amounts = {"sun": relief.get("sun_tpm_amount", s.sun_tpm_amount),
+                   "ring": relief.get("ring_tpm_amount", s.ring_tpm_amount)}
+        xi3 = abs(complex(self.xi3(**relief)))
+        x_s = self.static_deflection(**relief)
+        stiffness_loss = np.zeros_like(a)
+        contact_loss = np.zeros_like(a)
+        for m in MESHES:
+            k = mesh_stiffness(self.system, m, self.stiffness_model, amounts[m] > 0).mean
+            start = relief.get(f"{m}_tpm_start", getattr(s, f"{m}_tpm_start"))
+            f0 = float(self.unit_excitation(m, start)[0]) if amounts[m] > 0 else 0.0
+            for b in self._b[m]:
+                mean_force = k * (b @ x_s) - amounts[m] * f0
+                d = abs(b @ self._v)
+                ratio = np.clip(mean_force / np.maximum(k * d * a, 1e-300), -1.0, 1.0)
+                beta = np.arccos(ratio)
+                stiffness_loss += k * d**2 * (beta - np.sin(beta) * np.cos(beta)) / np.pi
+                contact_loss = np.maximum(contact_loss, beta / np.pi)
+        backbone = self.omega - stiffness_loss / (2 * self.omega)
+        spread = np.sqrt(np.clip(xi3**2 - (self.omega**2 * a * zeta) ** 2, 0.0, None))
+        spread = spread / (self.omega * a)
+        out = {"lower": (backbone - spread) / (2 * np.pi),
+               "upper": (backbone + spread) / (2 * np.pi),
+               "backbone": backbone / (2 * np.pi), "contact_loss": contact_loss}
+        out.update({name: a * self.coordinates[name] for name in PEAK_OUTPUTS})
+        return out
+
     def peak_modal_amplitude(self, damping_ratio=None, **relief) -> np.ndarray:
         """a_i = |Xi_3| / (w_i^2 zeta_i) [kg^1/2 m] (Eq. 29)."""
         zeta = self.system.damping_ratio if damping_ratio is None else damping_ratio
