@@ -26,18 +26,25 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="survey", description="Planetary-gear TPM vibration surveys "
-                     "(Bahk & Parker 2013) on a Dask task graph, results in zarr.")
+    parser = _Parser(
+        prog="survey",
+        description="Planetary-gear TPM vibration surveys "
+        "(Bahk & Parker 2013) on a Dask task graph, results in zarr.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run or resume the survey of a spec (TOML)")
     run.add_argument("spec", help="survey spec, e.g. pipelines/quickstart.toml")
     run.add_argument("--store", help="zarr store path (default store/<name>.zarr)")
-    run.add_argument("--scheduler", default="local",
-                     help="local (default: local Dask cluster), threads, synchronous, "
-                     "tcp://HOST:PORT, slurm or pbs")
+    run.add_argument(
+        "--scheduler",
+        default="local",
+        help="local (default: local Dask cluster), threads, synchronous, "
+        "tcp://HOST:PORT, slurm or pbs",
+    )
     run.add_argument("--workers", type=int, help="worker processes, threads or jobs (default 2)")
-    run.add_argument("--overwrite", action="store_true",
-                     help="replace a store made from another spec")
+    run.add_argument(
+        "--overwrite", action="store_true", help="replace a store made from another spec"
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     status = sub.add_parser("status", help="blocks and points done in a store")
     status.add_argument("store", help="zarr store path")
@@ -46,8 +53,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def _status(path: str) -> int:
     if not Path(path).exists():
-        print(f"survey: error: STORE {path!r} does not exist: expected a store written by "
-              "`survey run`", file=sys.stderr)
+        print(
+            f"survey: error: STORE {path!r} does not exist: expected a store written by "
+            "`survey run`",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     try:
         status, attrs = read_block_status(path)
@@ -56,13 +66,20 @@ def _status(path: str) -> int:
         return EXIT_BAD_INPUT
     names = BLOCK_MEANINGS.split()
     counts = {name: int((status == code).sum()) for code, name in enumerate(names)}
-    print(f"survey {attrs.get('spec_name')!r} ({attrs.get('method')}, system "
-          f"{attrs.get('system')}, {attrs.get('stiffness_model')} stiffness)")
-    print(f"points: {attrs.get('n_points'):,}; blocks: {status.size:,} total, "
-          + ", ".join(f"{n:,} {name.replace('_', ' ')}" for name, n in counts.items()))
+    print(
+        f"survey {attrs.get('spec_name')!r} ({attrs.get('method')}, system "
+        f"{attrs.get('system')}, {attrs.get('stiffness_model')} stiffness)"
+    )
+    print(
+        f"points: {attrs.get('n_points'):,}; blocks: {status.size:,} total, "
+        + ", ".join(f"{n:,} {name.replace('_', ' ')}" for name, n in counts.items())
+    )
     complete = counts["done"] + counts["done_with_failed_points"]
-    print("complete" if complete == status.size else
-          f"incomplete: {status.size - complete:,} blocks to compute (re-run the same command)")
+    print(
+        "complete"
+        if complete == status.size
+        else f"incomplete: {status.size - complete:,} blocks to compute (re-run the same command)"
+    )
     return EXIT_OK
 
 
@@ -71,21 +88,30 @@ def main(argv=None) -> int:
     if args.command == "status":
         return _status(args.store)
     try:
-        summary = run_survey(args.spec, store=args.store, scheduler=args.scheduler,
-                             workers=args.workers, overwrite=args.overwrite,
-                             progress=not args.no_progress)
+        summary = run_survey(
+            args.spec,
+            store=args.store,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            overwrite=args.overwrite,
+            progress=not args.no_progress,
+        )
     except (SpecError, StoreMismatch) as err:
         print(f"survey: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     for message in summary.messages[:20]:
         print(f"  {message}", file=sys.stderr)
     if len(summary.messages) > 20:
-        print(f"  ... {len(summary.messages) - 20} more in the store's block_error",
-              file=sys.stderr)
-    print(f"{summary.computed_blocks:,} blocks computed, {summary.resumed_blocks:,} resumed, "
-          f"{summary.failed_blocks:,} failed, {summary.lost_blocks:,} lost; "
-          f"{summary.failed_points:,} of {summary.n_points:,} points failed; "
-          f"{summary.seconds:.1f} s; store {summary.store}", file=sys.stderr)
+        print(
+            f"  ... {len(summary.messages) - 20} more in the store's block_error", file=sys.stderr
+        )
+    print(
+        f"{summary.computed_blocks:,} blocks computed, {summary.resumed_blocks:,} resumed, "
+        f"{summary.failed_blocks:,} failed, {summary.lost_blocks:,} lost; "
+        f"{summary.failed_points:,} of {summary.n_points:,} points failed; "
+        f"{summary.seconds:.1f} s; store {summary.store}",
+        file=sys.stderr,
+    )
     return EXIT_OK if summary.ok else EXIT_FAILED
 
 

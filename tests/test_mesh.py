@@ -43,13 +43,15 @@ def test_preset_geometry_gives_the_stated_tip_roll_angle(published):
 
     rb = base_radius(27, 25.4e-3 / 9, 25 * DEG)
     assert roll_angle(82.8e-3 / 2, rb) / DEG == pytest.approx(
-        published["sun_roll_angles"]["tip_deg"], abs=0.05)
+        published["sun_roll_angles"]["tip_deg"], abs=0.05
+    )
 
 
 @pytest.mark.parametrize("mesh", ["sun", "ring"])
 def test_rectangular_wave_and_its_harmonics_agree(mesh):
-    s = preset("bahk2013-1").replace(sun_contact_ratio=1.5, ring_contact_ratio=1.7,
-                                     gamma_sr=math.pi / 2)
+    s = preset("bahk2013-1").replace(
+        sun_contact_ratio=1.5, ring_contact_ratio=1.7, gamma_sr=math.pi / 2
+    )
     k = mesh_stiffness(s, mesh, "rectangular", with_tpm=False)
     t = (np.arange(20000) + 0.5) / 20000
     exact = k.evaluate(t)
@@ -58,8 +60,10 @@ def test_rectangular_wave_and_its_harmonics_agree(mesh):
     # The Fourier series with many terms converges to the wave away from its steps.
     series = k.evaluate(t, n_harmonics=400)
     cr, entry = mesh_timing(s, mesh)
-    near_step = np.minimum.reduce([np.abs(((t - e) + 0.5) % 1 - 0.5)
-                                   for e in (entry, entry + cr - 1)]) < 0.01
+    near_step = (
+        np.minimum.reduce([np.abs(((t - e) + 0.5) % 1 - 0.5) for e in (entry, entry + cr - 1)])
+        < 0.01
+    )
     assert np.max(np.abs(series - exact)[~near_step]) < 0.02 * (k.k_max - k.k_min)
     # The k_max zone is the double-contact zone of the tooth-pair timing.
     assert np.array_equal(exact == k.k_max, pairs_in_contact(t, cr, entry) == 2)
@@ -68,8 +72,9 @@ def test_rectangular_wave_and_its_harmonics_agree(mesh):
 def test_gamma_sr_shifts_ring_zone_by_its_phase():
     base = preset("bahk2013-1").replace(sun_contact_ratio=1.5, ring_contact_ratio=1.7)
     c0 = mesh_stiffness(base.replace(gamma_sr=0.0), "ring", "rectangular", False).harmonics(1)
-    c1 = mesh_stiffness(base.replace(gamma_sr=math.pi / 2), "ring", "rectangular",
-                        False).harmonics(1)
+    c1 = mesh_stiffness(
+        base.replace(gamma_sr=math.pi / 2), "ring", "rectangular", False
+    ).harmonics(1)
     # a quarter-cycle delay multiplies the first harmonic by exp(-j pi/2)
     assert c1[0] == pytest.approx(c0[0] * np.exp(-0.5j * np.pi))
 
@@ -84,9 +89,12 @@ def test_planet_phases():
 
 
 @settings(max_examples=30, deadline=None)
-@given(model=st.sampled_from(["fourier", "rectangular", "constant"]),
-       mesh=st.sampled_from(["sun", "ring"]), fraction=st.floats(0.05, 1.0),
-       system=st.sampled_from(["bahk2013-1", "bahk2013-2"]))
+@given(
+    model=st.sampled_from(["fourier", "rectangular", "constant"]),
+    mesh=st.sampled_from(["sun", "ring"]),
+    fraction=st.floats(0.05, 1.0),
+    system=st.sampled_from(["bahk2013-1", "bahk2013-2"]),
+)
 def test_closed_form_excitation_matches_sampled_sum(model, mesh, fraction, system):
     """Independent computation: midpoint-sampled F(t) = k(t)/n(t) sum_b h_b and its DFT."""
     s = preset(system)

@@ -16,8 +16,11 @@ from survey.gears.modes import mean_stiffness
 def test_system1_rotational_frequencies_match_paper(published):
     ref = published["natural_frequencies"]
     solution = modes(preset(ref["system"]))
-    rotational = [f for f, kind in zip(solution.frequency, solution.types, strict=True)
-                  if kind == "rotational"]
+    rotational = [
+        f
+        for f, kind in zip(solution.frequency, solution.types, strict=True)
+        if kind == "rotational"
+    ]
     assert rotational[:2] == pytest.approx(ref["rotational_hz"], rel=ref["rel_tol"])
 
 
@@ -41,29 +44,44 @@ def _groups(frequencies, rel=1e-7):
 
 
 @st.composite
-def systems(draw, equally_spaced=True, n_planets=st.integers(3, 6)):
-    n = draw(n_planets)
+def systems(draw, equally_spaced=True):
+    n = draw(st.integers(3, 6))
     if equally_spaced:
         angles = tuple(2 * math.pi * i / n for i in range(n))
     else:
-        angles = tuple(sorted(draw(st.lists(st.floats(0.0, 2 * math.pi - 0.05), min_size=n,
-                                            max_size=n, unique=True))))
+        angles = tuple(
+            sorted(
+                draw(
+                    st.lists(
+                        st.floats(0.0, 2 * math.pi - 0.05), min_size=n, max_size=n, unique=True
+                    )
+                )
+            )
+        )
         if min(np.diff(angles), default=1.0) < 0.05:
             angles = tuple(2 * math.pi * i / n + 0.01 * i for i in range(n))
     free = draw(st.booleans())  # free central members held by bearings and springs
     value = st.floats(0.5, 2.0)
     base = preset("bahk2013-1")
     return base.replace(
-        n_planets=n, planet_angles=angles,
-        sun_mass=base.sun_mass * draw(value), planet_mass=base.planet_mass * draw(value),
-        carrier_mass=base.carrier_mass * draw(value), ring_mass=5.0 * draw(value),
+        n_planets=n,
+        planet_angles=angles,
+        sun_mass=base.sun_mass * draw(value),
+        planet_mass=base.planet_mass * draw(value),
+        carrier_mass=base.carrier_mass * draw(value),
+        ring_mass=5.0 * draw(value),
         sun_inertia=base.sun_inertia * draw(value),
         planet_inertia=base.planet_inertia * draw(value),
-        ring_inertia=8.0 * draw(value), carrier_inertia=30.0 * draw(value),
-        sun_bearing_stiffness=1e8 * draw(value), planet_bearing_stiffness=1e9 * draw(value),
-        carrier_bearing_stiffness=1e9 * draw(value), ring_bearing_stiffness=1e9 * draw(value),
-        sun_planet_stiffness=5e8 * draw(value), ring_planet_stiffness=5e8 * draw(value),
-        ring_fixed=not free, carrier_rotation_fixed=not free,
+        ring_inertia=8.0 * draw(value),
+        carrier_inertia=30.0 * draw(value),
+        sun_bearing_stiffness=1e8 * draw(value),
+        planet_bearing_stiffness=1e9 * draw(value),
+        carrier_bearing_stiffness=1e9 * draw(value),
+        ring_bearing_stiffness=1e9 * draw(value),
+        sun_planet_stiffness=5e8 * draw(value),
+        ring_planet_stiffness=5e8 * draw(value),
+        ring_fixed=not free,
+        carrier_rotation_fixed=not free,
         ring_torsional_stiffness=1e9 * draw(value) if free else 0.0,
         carrier_torsional_stiffness=1e9 * draw(value) if free else 0.0,
         sun_torsional_stiffness=1e7 * draw(value) if free else 0.0,
@@ -91,10 +109,14 @@ def test_lin_parker_mode_structure(system):
     solution = modes(system)
     n = system.n_planets
     lm = solution.model
-    central_xy = [i for i, lbl in enumerate(lm.labels)
-                  if lbl.split("_")[0] in ("carrier", "ring", "sun") and not lbl.endswith("_u")]
-    central = [i for i, lbl in enumerate(lm.labels) if lbl.split("_")[0] in
-               ("carrier", "ring", "sun")]
+    central_xy = [
+        i
+        for i, lbl in enumerate(lm.labels)
+        if lbl.split("_")[0] in ("carrier", "ring", "sun") and not lbl.endswith("_u")
+    ]
+    central = [
+        i for i, lbl in enumerate(lm.labels) if lbl.split("_")[0] in ("carrier", "ring", "sun")
+    ]
     scale = np.abs(solution.vectors).max()
     for f, multiplicity, cols in _groups(solution.frequency):
         kinds = {solution.types[c] for c in cols}
@@ -110,8 +132,7 @@ def test_lin_parker_mode_structure(system):
             assert kind == "planet" and n >= 4
             assert multiplicity == n - 3
             assert np.abs(v[central]).max() < 1e-6 * scale
-    free_rotations = sum(not lbl.startswith("planet") and lbl.endswith("_u")
-                         for lbl in lm.labels)
+    free_rotations = sum(not lbl.startswith("planet") and lbl.endswith("_u") for lbl in lm.labels)
     assert solution.types.count("rotational") == free_rotations + 3
 
 

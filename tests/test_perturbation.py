@@ -66,8 +66,9 @@ def _direct_xi3(s, model, mode, sun_amount, ring_amount):
 
 @pytest.mark.parametrize("system", ["bahk2013-1", "bahk2013-2"])
 @pytest.mark.parametrize("model", ["fourier", "rectangular"])
-@pytest.mark.parametrize("amounts", [(0.0, 0.0), (40 * UM, 0.0), (0.0, 30 * UM),
-                                     (25 * UM, 60 * UM)])
+@pytest.mark.parametrize(
+    "amounts", [(0.0, 0.0), (40 * UM, 0.0), (0.0, 30 * UM), (25 * UM, 60 * UM)]
+)
 def test_xi3_identity_against_direct_assembly(system, model, amounts):
     s = preset(system)
     if model == "rectangular":
@@ -87,11 +88,15 @@ def test_peak_is_exactly_affine_in_amount(system1):
 def test_optimum_does_not_depend_on_damping(system1):
     solution = PerturbationSolution(system1, "fourier", 1)
     amounts = np.linspace(1, 140, 140) * UM
-    best = [amounts[np.argmin(solution.peaks(zeta, sun_tpm_amount=amounts)
-                              ["sun_rotation_peak"])] for zeta in (0.01, 0.03, 0.08)]
+    best = [
+        amounts[np.argmin(solution.peaks(zeta, sun_tpm_amount=amounts)["sun_rotation_peak"])]
+        for zeta in (0.01, 0.03, 0.08)
+    ]
     assert best[0] == best[1] == best[2]
-    ratio = (solution.peaks(0.01, sun_tpm_amount=50 * UM)["sun_rotation_peak"]
-             / solution.peaks(0.03, sun_tpm_amount=50 * UM)["sun_rotation_peak"])
+    ratio = (
+        solution.peaks(0.01, sun_tpm_amount=50 * UM)["sun_rotation_peak"]
+        / solution.peaks(0.03, sun_tpm_amount=50 * UM)["sun_rotation_peak"]
+    )
     assert ratio == pytest.approx(3.0)  # Eq. 29: a = |Xi_3| / (w^2 zeta)
 
 
@@ -99,8 +104,12 @@ def test_relief_start_axis_matches_one_at_a_time(system1):
     solution = PerturbationSolution(system1, "fourier", 1)
     starts = np.deg2rad([28.0, 30.0, 32.5, 35.0])
     together = solution.xi3(sun_tpm_amount=76.2 * UM, sun_tpm_start=starts)
-    one_by_one = [PerturbationSolution(system1.replace(sun_tpm_start=float(x)), "fourier",
-                                       1).xi3(sun_tpm_amount=76.2 * UM) for x in starts]
+    one_by_one = [
+        PerturbationSolution(system1.replace(sun_tpm_start=float(x)), "fourier", 1).xi3(
+            sun_tpm_amount=76.2 * UM
+        )
+        for x in starts
+    ]
     assert together == pytest.approx(np.array(one_by_one), rel=1e-12)
 
 

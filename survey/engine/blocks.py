@@ -42,8 +42,10 @@ class BlockLayout:
         for count in reversed(self.counts):
             block, rest = divmod(block, count)
             position.append(rest)
-        return tuple(slice(i * c, min((i + 1) * c, n))
-                     for i, c, n in zip(reversed(position), self.chunks, self.shape, strict=True))
+        return tuple(
+            slice(i * c, min((i + 1) * c, n))
+            for i, c, n in zip(reversed(position), self.chunks, self.shape, strict=True)
+        )
 
     def size(self, block: int) -> int:
         return math.prod(s.stop - s.start for s in self.region(block))
@@ -51,8 +53,10 @@ class BlockLayout:
     def all_regions(self):
         ranges = [range(0, n, c) for n, c in zip(self.shape, self.chunks, strict=True)]
         for starts in itertools.product(*ranges):
-            yield tuple(slice(s, min(s + c, n))
-                        for s, c, n in zip(starts, self.chunks, self.shape, strict=True))
+            yield tuple(
+                slice(s, min(s + c, n))
+                for s, c, n in zip(starts, self.chunks, self.shape, strict=True)
+            )
 
 
 def plan_blocks(axes, shape, method, target: float = TARGET_SECONDS) -> BlockLayout:
@@ -67,8 +71,12 @@ def plan_blocks(axes, shape, method, target: float = TARGET_SECONDS) -> BlockLay
     for a, n in reversed(list(zip(axes, shape, strict=True))):
         if a in method.vector_axes:
             continue
-        chunks[a] = _largest_within(lambda c, a=a: method.cost({**chunks, a: c}), n, target,
-                                    lambda c, a=a: math.prod({**chunks, a: c}.values()))
+        chunks[a] = _largest_within(
+            lambda c, a=a: method.cost({**chunks, a: c}),
+            n,
+            target,
+            lambda c, a=a: math.prod({**chunks, a: c}.values()),
+        )
         if chunks[a] < n:
             break
     layout = BlockLayout(axes, shape, tuple(chunks[a] for a in axes))

@@ -30,13 +30,31 @@ def _positive_int(v):
 METHOD_PARAMETERS: dict[str, Parameter] = {
     p.name: p
     for p in (
-        Parameter("mode", "1", "int", "rotational mode number (1 = lowest)", "an integer >= 1",
-                  _positive_int),
+        Parameter(
+            "mode",
+            "1",
+            "int",
+            "rotational mode number (1 = lowest)",
+            "an integer >= 1",
+            _positive_int,
+        ),
         Parameter("mesh_frequency", "Hz", "float", "mesh frequency", "> 0", lambda v: v > 0),
-        Parameter("cycles", "1", "int", "mesh cycles simulated per speed point (settle + record)",
-                  "an integer >= 1", _positive_int),
-        Parameter("record_cycles", "1", "int", "mesh cycles recorded at the end of each point",
-                  "an integer >= 1", _positive_int),
+        Parameter(
+            "cycles",
+            "1",
+            "int",
+            "mesh cycles simulated per speed point (settle + record)",
+            "an integer >= 1",
+            _positive_int,
+        ),
+        Parameter(
+            "record_cycles",
+            "1",
+            "int",
+            "mesh cycles recorded at the end of each point",
+            "an integer >= 1",
+            _positive_int,
+        ),
     )
 }
 
@@ -95,25 +113,33 @@ class Method:
         outputs = {}
         for out in self.outputs:
             full = shape + tuple(extra[d] for d in out.extra_dims)
-            outputs[out.name] = np.full(full, "" if out.dtype == "str" else np.nan,
-                                        dtype=object if out.dtype == "str" else out.dtype)
+            outputs[out.name] = np.full(
+                full,
+                "" if out.dtype == "str" else np.nan,
+                dtype=object if out.dtype == "str" else out.dtype,
+            )
         return BlockResult(outputs, np.full(shape, point_status, dtype=np.int8), [])
 
     def compute(self, spec, values: dict) -> BlockResult:
         """Evaluate a block: `values` maps each grid axis to its values in the block."""
         axes = list(values)
         result_block = self.empty(spec, values, POINT_OK)
-        outputs, status, messages = (result_block.outputs, result_block.status,
-                                     result_block.messages)
+        outputs, status, messages = (
+            result_block.outputs,
+            result_block.status,
+            result_block.messages,
+        )
         base = spec.base_system()
         group_axes = [a for a in axes if a not in self.vector_axes]
         vec_axes = [a for a in axes if a in self.vector_axes]
         sub_shape = tuple(len(values[a]) for a in vec_axes)
-        arrays = {a: np.reshape(values[a], [-1 if b == a else 1 for b in vec_axes])
-                  for a in vec_axes}
+        arrays = {
+            a: np.reshape(values[a], [-1 if b == a else 1 for b in vec_axes]) for a in vec_axes
+        }
         for combo in itertools.product(*(range(len(values[a])) for a in group_axes)):
-            index = tuple(combo[group_axes.index(a)] if a in group_axes else slice(None)
-                          for a in axes)
+            index = tuple(
+                combo[group_axes.index(a)] if a in group_axes else slice(None) for a in axes
+            )
             fixed = {a: _scalar(values[a][i]) for a, i in zip(group_axes, combo, strict=True)}
             try:
                 system = base.replace(**{k: v for k, v in fixed.items() if k in PARAMETERS})
@@ -127,7 +153,7 @@ class Method:
             bad = np.broadcast_to(result.pop("_invalid", False), sub_shape)
             for name, value in result.items():
                 target = outputs[name][index]
-                target[...] = np.broadcast_to(value, sub_shape + target.shape[len(sub_shape):])
+                target[...] = np.broadcast_to(value, sub_shape + target.shape[len(sub_shape) :])
             if np.any(bad):
                 status[index] = np.where(bad, POINT_FAILED, status[index])
                 messages.append(f"{int(bad.sum())} point(s) with an invalid relief shape")
@@ -148,8 +174,13 @@ class ModesMethod(Method):
     parameters = {}
     outputs = (
         Output("natural_frequency", "Hz", "natural frequency", ("mode_index",)),
-        Output("mode_type", "1", "mode type (" + ", ".join(MODE_TYPES) + ")", ("mode_index",),
-               dtype="str"),
+        Output(
+            "mode_type",
+            "1",
+            "mode type (" + ", ".join(MODE_TYPES) + ")",
+            ("mode_index",),
+            dtype="str",
+        ),
     )
     group_cost = 3e-4
 
@@ -161,8 +192,10 @@ class ModesMethod(Method):
 
     def compute_group(self, spec, system, method_values, arrays):
         solution = modes(system, spec.stiffness_model)
-        return {"natural_frequency": _pad(solution.frequency, np.nan, spec, self),
-                "mode_type": _pad(np.array(solution.types, dtype=object), "", spec, self)}
+        return {
+            "natural_frequency": _pad(solution.frequency, np.nan, spec, self),
+            "mode_type": _pad(np.array(solution.types, dtype=object), "", spec, self),
+        }
 
 
 def _pad(values, fill, spec, method):
@@ -181,11 +214,13 @@ class PerturbationMethod(Method):
         Output("natural_frequency", "Hz", "natural frequency of the resonant mode"),
         Output("sun_rotation_peak", "m", "peak sun rotational deflection u_s at resonance"),
         Output("planet_rotation_peak", "m", "peak planet rotational deflection u_n at resonance"),
-        Output("planet_translation_peak", "m",
-               "peak planet translational deflection at resonance"),
+        Output(
+            "planet_translation_peak", "m", "peak planet translational deflection at resonance"
+        ),
     )
-    vector_axes = frozenset({"sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start",
-                             "ring_tpm_start", "damping_ratio"})
+    vector_axes = frozenset(
+        {"sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start", "ring_tpm_start", "damping_ratio"}
+    )
     group_cost = 3e-3
     point_cost = 1e-7
 
@@ -195,13 +230,18 @@ class PerturbationMethod(Method):
         wanted = spec.grid.get("mode", [spec.method_value("mode")])
         for m in wanted:
             if m > available:
-                raise ValueError(f"parameter 'mode' = {int(m)!r} is out of range: expected 1 to "
-                                 f"{available} (rotational modes of {spec.system!r})")
+                raise ValueError(
+                    f"parameter 'mode' = {int(m)!r} is out of range: expected 1 to "
+                    f"{available} (rotational modes of {spec.system!r})"
+                )
 
     def compute_group(self, spec, system, method_values, arrays):
         solution = PerturbationSolution(system, spec.stiffness_model, method_values["mode"])
-        relief = {k: arrays[k] for k in ("sun_tpm_amount", "sun_tpm_start", "ring_tpm_amount",
-                                         "ring_tpm_start") if k in arrays}
+        relief = {
+            k: arrays[k]
+            for k in ("sun_tpm_amount", "sun_tpm_start", "ring_tpm_amount", "ring_tpm_start")
+            if k in arrays
+        }
         peaks = solution.peaks(arrays.get("damping_ratio"), **relief)
         result = {name: peaks[name] for name in PEAK_OUTPUTS}
         result["natural_frequency"] = solution.natural_frequency

@@ -102,8 +102,15 @@ def run_block(task) -> tuple[int, int, int, str]:
     return block, status, result.n_failed, message
 
 
-def run_survey(spec_path, store=None, scheduler="local", workers=None, overwrite=False,
-               progress=True, log=sys.stderr) -> RunSummary:
+def run_survey(
+    spec_path,
+    store=None,
+    scheduler="local",
+    workers=None,
+    overwrite=False,
+    progress=True,
+    log=sys.stderr,
+) -> RunSummary:
     """Run (or resume) the survey of `spec_path`; see SPEC section 2."""
     spec, layout, store, resume = prepare(spec_path, store, scheduler, workers, overwrite)
     method = METHODS[spec.method]
@@ -113,19 +120,37 @@ def run_survey(spec_path, store=None, scheduler="local", workers=None, overwrite
         create_store(store, spec, method, layout)
     status, _ = read_block_status(store)
     pending = [b for b in range(layout.n_blocks) if status[b] not in FINISHED]
-    summary = RunSummary(store=store, n_blocks=layout.n_blocks, n_points=spec.size,
-                         resumed_blocks=layout.n_blocks - len(pending))
-    print(f"{spec.name}: {spec.method} over {spec.size:,} points "
-          f"({' x '.join(f'{a} {n}' for a, n in zip(spec.grid, spec.shape, strict=True))}) "
-          f"in {layout.n_blocks:,} blocks; {summary.resumed_blocks:,} already done; "
-          f"store {store}", file=log)
+    summary = RunSummary(
+        store=store,
+        n_blocks=layout.n_blocks,
+        n_points=spec.size,
+        resumed_blocks=layout.n_blocks - len(pending),
+    )
+    print(
+        f"{spec.name}: {spec.method} over {spec.size:,} points "
+        f"({' x '.join(f'{a} {n}' for a, n in zip(spec.grid, spec.shape, strict=True))}) "
+        f"in {layout.n_blocks:,} blocks; {summary.resumed_blocks:,} already done; "
+        f"store {store}",
+        file=log,
+    )
     tasks = [(str(store), spec.text, layout.chunks, b) for b in pending]
     with open_executor(scheduler, workers) as executor:
-        print(f"running on {executor.description}"
-              + (f"; dashboard {executor.dashboard}" if executor.dashboard else ""), file=log)
+        print(
+            f"running on {executor.description}"
+            + (f"; dashboard {executor.dashboard}" if executor.dashboard else ""),
+            file=log,
+        )
         done_points = spec.size - sum(layout.size(b) for b in pending)
-        bar = tqdm(total=spec.size, initial=done_points, unit="pt", unit_scale=True,
-                   disable=not progress, file=log, smoothing=0.1, desc=spec.name)
+        bar = tqdm(
+            total=spec.size,
+            initial=done_points,
+            unit="pt",
+            unit_scale=True,
+            disable=not progress,
+            file=log,
+            smoothing=0.1,
+            desc=spec.name,
+        )
         for task, outcome in executor.results(run_block, tasks):
             block = task[-1]
             bar.update(layout.size(block))
@@ -142,11 +167,18 @@ def run_survey(spec_path, store=None, scheduler="local", workers=None, overwrite
                 summary.messages.append(f"block {block}: {message}")
         bar.close()
     summary.seconds = time.perf_counter() - clock
-    finish_store(store, {"started": started,
-                         "finished": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-                         "scheduler": scheduler, "workers": workers,
-                         "computed_blocks": summary.computed_blocks,
-                         "failed_blocks": summary.failed_blocks,
-                         "failed_points": summary.failed_points,
-                         "lost_blocks": summary.lost_blocks, "seconds": summary.seconds})
+    finish_store(
+        store,
+        {
+            "started": started,
+            "finished": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+            "scheduler": scheduler,
+            "workers": workers,
+            "computed_blocks": summary.computed_blocks,
+            "failed_blocks": summary.failed_blocks,
+            "failed_points": summary.failed_points,
+            "lost_blocks": summary.lost_blocks,
+            "seconds": summary.seconds,
+        },
+    )
     return summary

@@ -22,8 +22,10 @@ LIFETIME_MARGIN = 300  # s: a jobqueue worker retires this long before its wallt
 def check_scheduler(scheduler: str, workers: int | None) -> None:
     """ValueError naming the option when --scheduler or --workers is not usable."""
     if scheduler not in SCHEDULERS and not _TCP.match(scheduler):
-        raise ValueError(f"--scheduler {scheduler!r} is unknown: expected one of "
-                         f"{', '.join(SCHEDULERS)} or tcp://HOST:PORT")
+        raise ValueError(
+            f"--scheduler {scheduler!r} is unknown: expected one of "
+            f"{', '.join(SCHEDULERS)} or tcp://HOST:PORT"
+        )
     if workers is not None and workers < 1:
         raise ValueError(f"--workers {workers!r} is invalid: expected an integer >= 1")
 
@@ -77,13 +79,22 @@ def jobqueue_cluster(kind: str, workers: int | None):
     try:
         import dask_jobqueue
     except ImportError:
-        raise ValueError(f"--scheduler {kind!r} needs dask-jobqueue: expected "
-                         "`pip install 'gear-survey[cluster]'`") from None
+        raise ValueError(
+            f"--scheduler {kind!r} needs dask-jobqueue: expected "
+            "`pip install 'gear-survey[cluster]'`"
+        ) from None
     cls = {"slurm": dask_jobqueue.SLURMCluster, "pbs": dask_jobqueue.PBSCluster}[kind]
     walltime = dask.config.get(f"jobqueue.{kind}.walltime", None) or "01:00:00"
     lifetime = max(60, _seconds(walltime) - LIFETIME_MARGIN)
-    cluster = cls(walltime=walltime, worker_extra_args=[
-        "--lifetime", f"{lifetime}s", "--lifetime-stagger", f"{min(120, lifetime // 10)}s"])
+    cluster = cls(
+        walltime=walltime,
+        worker_extra_args=[
+            "--lifetime",
+            f"{lifetime}s",
+            "--lifetime-stagger",
+            f"{min(120, lifetime // 10)}s",
+        ],
+    )
     cluster.adapt(minimum_jobs=1, maximum_jobs=workers or DEFAULT_WORKERS)
     return cluster
 
@@ -112,13 +123,15 @@ def open_executor(scheduler: str, workers: int | None) -> Iterator[Executor]:
         else:
             if scheduler == "local":
                 n = workers or DEFAULT_WORKERS
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0")
+                cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
+                )
                 description = f"local Dask cluster, {n} single-threaded worker processes"
             elif scheduler == "threads":
                 n = workers or DEFAULT_WORKERS
-                cluster = LocalCluster(n_workers=1, threads_per_worker=n, processes=False,
-                                       dashboard_address=":0")
+                cluster = LocalCluster(
+                    n_workers=1, threads_per_worker=n, processes=False, dashboard_address=":0"
+                )
                 description = f"Dask threads, {n} threads in one process"
             else:
                 cluster = jobqueue_cluster(scheduler, workers)

@@ -61,7 +61,9 @@ class Spec:
     def hash(self) -> str:
         """sha256 of the normalised content (comments and layout do not count)."""
         content = {
-            "name": self.name, "method": self.method, "system": self.system,
+            "name": self.name,
+            "method": self.method,
+            "system": self.system,
             "stiffness_model": self.stiffness_model,
             "parameters": {k: _jsonable(v) for k, v in sorted(self.parameters.items())},
             "grid": [[k, _jsonable(v)] for k, v in self.grid.items()],
@@ -109,8 +111,10 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
         raise SpecError(f"key {unknown[0]!r} is unknown: expected keys among {sorted(_TOP_KEYS)}")
     name = _required_str(raw, "name")
     if not _NAME.match(name):
-        raise SpecError(f"key 'name' = {name!r} is invalid: expected letters, digits, '_', "
-                        "'.' or '-' (it names the store)")
+        raise SpecError(
+            f"key 'name' = {name!r} is invalid: expected letters, digits, '_', "
+            "'.' or '-' (it names the store)"
+        )
     method = _choice(raw, "method", None, sorted(METHODS))
     system = _choice(raw, "system", None, sorted(PRESETS))
     stiffness_model = _choice(raw, "stiffness_model", "fourier", list(STIFFNESS_MODELS))
@@ -123,12 +127,21 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
         if key in parameters:
             raise SpecError(f"[grid] {key!r} is also in [parameters]: expected it in one place")
         if key in _NOT_AXES:
-            raise SpecError(f"[grid] {key!r} cannot be a survey axis (it changes the model "
-                            "size): expected it in [parameters]")
+            raise SpecError(
+                f"[grid] {key!r} cannot be a survey axis (it changes the model "
+                "size): expected it in [parameters]"
+            )
         grid[key] = _axis(key, value, accepted, method)
-    spec = Spec(name=name, method=method, system=system, stiffness_model=stiffness_model,
-                parameters=parameters, grid=grid, text=text,
-                description=str(raw.get("description", "")))
+    spec = Spec(
+        name=name,
+        method=method,
+        system=system,
+        stiffness_model=stiffness_model,
+        parameters=parameters,
+        grid=grid,
+        text=text,
+        description=str(raw.get("description", "")),
+    )
     _check_system(spec)
     return spec
 
@@ -163,15 +176,20 @@ def _describe(name) -> Parameter:
 def _value(name, value, accepted, method, where):
     if name not in accepted:
         if name in METHOD_PARAMETERS:
-            raise SpecError(f"{where} parameter {name!r} does not apply to method {method!r}: "
-                            f"expected one of its parameters or a system parameter")
-        raise SpecError(f"{where} parameter {name!r} is unknown: expected a name from SPEC "
-                        f"section 2 (e.g. {', '.join(sorted(accepted)[:6])}, ...)")
+            raise SpecError(
+                f"{where} parameter {name!r} does not apply to method {method!r}: "
+                f"expected one of its parameters or a system parameter"
+            )
+        raise SpecError(
+            f"{where} parameter {name!r} is unknown: expected a name from SPEC "
+            f"section 2 (e.g. {', '.join(sorted(accepted)[:6])}, ...)"
+        )
     p = _describe(name)
     converted = _convert(p, value, where)
     if p.check is not None and not p.check(converted):
-        raise SpecError(f"{where} parameter {name!r} = {value!r} is out of range: "
-                        f"expected {p.rule}")
+        raise SpecError(
+            f"{where} parameter {name!r} = {value!r} is out of range: expected {p.rule}"
+        )
     return converted
 
 
@@ -209,8 +227,9 @@ def _axis(name, value, accepted, method):
     where = f"[grid] {name}"
     if isinstance(value, dict):
         if set(value) != {"start", "stop", "num"}:
-            raise SpecError(f"{where} = {value!r} is invalid: expected a list or "
-                            "{start, stop, num}")
+            raise SpecError(
+                f"{where} = {value!r} is invalid: expected a list or {{start, stop, num}}"
+            )
         num = value["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise SpecError(f"{where}.num = {num!r} is invalid: expected an integer >= 1")
@@ -218,16 +237,19 @@ def _axis(name, value, accepted, method):
         if p is None:
             _value(name, value["start"], accepted, method, "[grid]")  # raises: unknown name
         if p.kind != "float":
-            raise SpecError(f"{where} = {value!r} is invalid: {{start, stop, num}} needs a "
-                            f"real-valued parameter; expected a list for a {p.kind} parameter")
+            raise SpecError(
+                f"{where} = {value!r} is invalid: {{start, stop, num}} needs a "
+                f"real-valued parameter; expected a list for a {p.kind} parameter"
+            )
         start = _value(name, value["start"], accepted, method, "[grid]")
         stop = _value(name, value["stop"], accepted, method, "[grid]")
         values = np.linspace(start, stop, num)
     elif isinstance(value, list) and value:
         values = np.array([_value(name, v, accepted, method, "[grid]") for v in value])
     else:
-        raise SpecError(f"{where} = {value!r} is invalid: expected a non-empty list or "
-                        "{start, stop, num}")
+        raise SpecError(
+            f"{where} = {value!r} is invalid: expected a non-empty list or {{start, stop, num}}"
+        )
     if len(np.unique(values)) != len(values):
         raise SpecError(f"{where} = {value!r} is invalid: expected distinct values")
     return values

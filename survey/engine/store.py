@@ -65,8 +65,14 @@ def _now() -> str:
 
 def _git_commit() -> str:
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                             cwd=Path(__file__).parent, timeout=5, check=False)
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            cwd=Path(__file__).parent,
+            timeout=5,
+            check=False,
+        )
     except (OSError, subprocess.SubprocessError):
         return ""
     return out.stdout.strip() if out.returncode == 0 else ""
@@ -99,34 +105,60 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
             continue  # variable-length strings are created with zarr directly (see below)
         shape = spec.shape + tuple(len(extra[d]) for d in out.extra_dims)
         chunks = layout.chunks + tuple(len(extra[d]) for d in out.extra_dims)
-        data[out.name] = xr.Variable(axes + list(out.extra_dims),
-                                     da.full(shape, np.nan, chunks=chunks, dtype=out.dtype),
-                                     attrs={"units": out.units, "long_name": out.long_name})
+        data[out.name] = xr.Variable(
+            axes + list(out.extra_dims),
+            da.full(shape, np.nan, chunks=chunks, dtype=out.dtype),
+            attrs={"units": out.units, "long_name": out.long_name},
+        )
     data["point_status"] = xr.Variable(
-        axes, da.zeros(spec.shape, chunks=layout.chunks, dtype=np.int8),
-        attrs={"units": "1", "long_name": "status of each design point",
-               "flag_values": [POINT_PENDING, POINT_OK, POINT_FAILED],
-               "flag_meanings": "pending ok failed"})
+        axes,
+        da.zeros(spec.shape, chunks=layout.chunks, dtype=np.int8),
+        attrs={
+            "units": "1",
+            "long_name": "status of each design point",
+            "flag_values": [POINT_PENDING, POINT_OK, POINT_FAILED],
+            "flag_meanings": "pending ok failed",
+        },
+    )
     n = layout.n_blocks
     data["block_status"] = xr.Variable(
-        "block", da.zeros(n, chunks=1, dtype=np.int8),
-        attrs={"units": "1", "long_name": "status of each block (task)",
-               "flag_values": [BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED],
-               "flag_meanings": BLOCK_MEANINGS})
+        "block",
+        da.zeros(n, chunks=1, dtype=np.int8),
+        attrs={
+            "units": "1",
+            "long_name": "status of each block (task)",
+            "flag_values": [BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED],
+            "flag_meanings": BLOCK_MEANINGS,
+        },
+    )
     data["block_failed_points"] = xr.Variable(
-        "block", da.zeros(n, chunks=1, dtype=np.int64),
-        attrs={"units": "1", "long_name": "failed design points in each block"})
+        "block",
+        da.zeros(n, chunks=1, dtype=np.int64),
+        attrs={"units": "1", "long_name": "failed design points in each block"},
+    )
     data["block_seconds"] = xr.Variable(
-        "block", da.full(n, np.nan, chunks=1), attrs={"units": "s", "long_name":
-                                                     "compute time of each block"})
+        "block",
+        da.full(n, np.nan, chunks=1),
+        attrs={"units": "s", "long_name": "compute time of each block"},
+    )
     attrs = {
         "title": f"gear-survey {spec.name}",
-        "spec_name": spec.name, "spec_text": spec.text, "spec_hash": spec.hash,
-        "method": spec.method, "system": spec.system, "stiffness_model": spec.stiffness_model,
-        "package_version": __version__, "git_commit": _git_commit(),
+        "spec_name": spec.name,
+        "spec_text": spec.text,
+        "spec_hash": spec.hash,
+        "method": spec.method,
+        "system": spec.system,
+        "stiffness_model": spec.stiffness_model,
+        "package_version": __version__,
+        "git_commit": _git_commit(),
         "dependency_versions": json.dumps(_versions()),
-        "created": _now(), "block_axes": axes, "block_chunks": list(layout.chunks),
-        "n_points": spec.size, "n_blocks": n, "runs": "[]", "template_complete": False,
+        "created": _now(),
+        "block_axes": axes,
+        "block_chunks": list(layout.chunks),
+        "n_points": spec.size,
+        "n_blocks": n,
+        "runs": "[]",
+        "template_complete": False,
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
@@ -137,21 +169,32 @@ def create_store(path, spec, method, layout: BlockLayout) -> None:
     if path.exists():
         shutil.rmtree(path)
     with _quiet():
-        _template(spec, method, layout).to_zarr(path, mode="w", compute=False, zarr_format=3,
-                                                consolidated=False)
+        _template(spec, method, layout).to_zarr(
+            path, mode="w", compute=False, zarr_format=3, consolidated=False
+        )
         group = zarr.open_group(path, mode="r+")
         extra = method.extra_coords(spec)
-        strings = [(o.name, list(spec.grid) + list(o.extra_dims), o.units, o.long_name,
-                    layout.chunks + tuple(len(extra[d]) for d in o.extra_dims))
-                   for o in method.outputs if o.dtype == "str"]
+        strings = [
+            (
+                o.name,
+                list(spec.grid) + list(o.extra_dims),
+                o.units,
+                o.long_name,
+                layout.chunks + tuple(len(extra[d]) for d in o.extra_dims),
+            )
+            for o in method.outputs
+            if o.dtype == "str"
+        ]
         strings.append(("block_error", ["block"], "1", "error message of each block", (1,)))
         for name, dims, units, long_name, chunks in strings:
-            shape = tuple(len(spec.grid[d]) if d in spec.grid else len(extra.get(d, ()))
-                          for d in dims)
+            shape = tuple(
+                len(spec.grid[d]) if d in spec.grid else len(extra.get(d, ())) for d in dims
+            )
             if name == "block_error":
                 shape = (layout.n_blocks,)
-            array = group.create_array(name, shape=shape, chunks=chunks, dtype=str,
-                                       fill_value="", dimension_names=dims)
+            array = group.create_array(
+                name, shape=shape, chunks=chunks, dtype=str, fill_value="", dimension_names=dims
+            )
             array.attrs.update({"units": units, "long_name": long_name})
         group.attrs["template_complete"] = True
         zarr.consolidate_metadata(path)
@@ -174,20 +217,30 @@ def open_store_for(path, spec, overwrite: bool) -> bool:
     if attrs is None or "spec_hash" not in attrs:
         if overwrite:
             return False
-        raise StoreMismatch(f"--store {str(path)!r} exists and is not a gear-survey store: "
-                            "expected a new path, or --overwrite to replace it")
+        raise StoreMismatch(
+            f"--store {str(path)!r} exists and is not a gear-survey store: "
+            "expected a new path, or --overwrite to replace it"
+        )
     if attrs["spec_hash"] != spec.hash:
         if overwrite:
             return False
         raise StoreMismatch(
             f"--store {str(path)!r} holds survey {attrs.get('spec_name')!r} made from another "
             f"spec (hash {attrs['spec_hash'][:12]}, this spec {spec.hash[:12]}): expected the "
-            "same spec to resume, or --overwrite to replace it")
+            "same spec to resume, or --overwrite to replace it"
+        )
     return bool(attrs.get("template_complete")) and not overwrite
 
 
-def write_block(path, layout: BlockLayout, block: int, result: BlockResult,
-                status: int, message: str, seconds: float) -> None:
+def write_block(
+    path,
+    layout: BlockLayout,
+    block: int,
+    result: BlockResult,
+    status: int,
+    message: str,
+    seconds: float,
+) -> None:
     """Write block `block`'s region, then its status entry (the commit mark)."""
     group = zarr.open_group(path, mode="r+")
     region = layout.region(block)
@@ -195,10 +248,10 @@ def write_block(path, layout: BlockLayout, block: int, result: BlockResult,
         target = group[name]
         target[region + (slice(None),) * (target.ndim - len(region))] = values
     group["point_status"][region] = result.status
-    group["block_failed_points"][block:block + 1] = result.n_failed
-    group["block_error"][block:block + 1] = np.array([message[:2000]], dtype=object)
-    group["block_seconds"][block:block + 1] = seconds
-    group["block_status"][block:block + 1] = status
+    group["block_failed_points"][block : block + 1] = result.n_failed
+    group["block_error"][block : block + 1] = np.array([message[:2000]], dtype=object)
+    group["block_seconds"][block : block + 1] = seconds
+    group["block_status"][block : block + 1] = status
 
 
 def read_block_status(path) -> tuple[np.ndarray, dict]:

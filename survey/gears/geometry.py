@@ -33,21 +33,26 @@ def external_contact_ratio(rb1, ra1, rb2, ra2, teeth1, pressure_angle) -> float:
     with a = (rb1 + rb2) / cos(alpha), divided by the base pitch 2 pi rb1 / z1.
     """
     centre = (rb1 + rb2) / math.cos(pressure_angle)
-    length = (math.sqrt(ra1**2 - rb1**2) + math.sqrt(ra2**2 - rb2**2)
-              - centre * math.sin(pressure_angle))
+    length = (
+        math.sqrt(ra1**2 - rb1**2) + math.sqrt(ra2**2 - rb2**2) - centre * math.sin(pressure_angle)
+    )
     return length / (2 * math.pi * rb1 / teeth1)
 
 
-def internal_contact_ratio(rb_planet, ra_planet, rb_ring, ra_ring, ring_teeth,
-                           pressure_angle) -> float:
+def internal_contact_ratio(
+    rb_planet, ra_planet, rb_ring, ra_ring, ring_teeth, pressure_angle
+) -> float:
     """Contact ratio of a planet in an internal ring at the operating pressure angle [rad].
 
     Length of action sqrt(ra_p^2 - rb_p^2) - sqrt(ra_r^2 - rb_r^2) + a sin(alpha),
     with a = (rb_r - rb_p) / cos(alpha) (ra_r is the ring's inner tip radius).
     """
     centre = (rb_ring - rb_planet) / math.cos(pressure_angle)
-    length = (math.sqrt(ra_planet**2 - rb_planet**2) - math.sqrt(ra_ring**2 - rb_ring**2)
-              + centre * math.sin(pressure_angle))
+    length = (
+        math.sqrt(ra_planet**2 - rb_planet**2)
+        - math.sqrt(ra_ring**2 - rb_ring**2)
+        + centre * math.sin(pressure_angle)
+    )
     return length / (2 * math.pi * rb_ring / ring_teeth)
 
 

@@ -37,9 +37,9 @@ def _sun_mesh_vector(s: GearSystem, n: int) -> np.ndarray:
     psi = s.planet_angles[n] - s.sun_pressure_angle
     a = s.sun_pressure_angle
     b = np.zeros(9 + 3 * s.n_planets)
-    b[SUN:SUN + 3] = (-np.sin(psi), np.cos(psi), 1.0)
+    b[SUN : SUN + 3] = (-np.sin(psi), np.cos(psi), 1.0)
     p = planet_offset(n)
-    b[p:p + 3] = (-np.sin(a), -np.cos(a), 1.0)
+    b[p : p + 3] = (-np.sin(a), -np.cos(a), 1.0)
     return b
 
 
@@ -47,9 +47,9 @@ def _ring_mesh_vector(s: GearSystem, n: int) -> np.ndarray:
     psi = s.planet_angles[n] + s.ring_pressure_angle
     a = s.ring_pressure_angle
     b = np.zeros(9 + 3 * s.n_planets)
-    b[RING:RING + 3] = (-np.sin(psi), np.cos(psi), 1.0)
+    b[RING : RING + 3] = (-np.sin(psi), np.cos(psi), 1.0)
     p = planet_offset(n)
-    b[p:p + 3] = (np.sin(a), -np.cos(a), -1.0)
+    b[p : p + 3] = (np.sin(a), -np.cos(a), -1.0)
     return b
 
 
@@ -65,10 +65,10 @@ def _bearing_stiffness(s: GearSystem) -> np.ndarray:
     for n, psi in enumerate(s.planet_angles):
         p = planet_offset(n)
         radial = np.zeros(ndof)
-        radial[CARRIER:CARRIER + 3] = (np.cos(psi), np.sin(psi), 0.0)
+        radial[CARRIER : CARRIER + 3] = (np.cos(psi), np.sin(psi), 0.0)
         radial[p] = -1.0
         tangential = np.zeros(ndof)
-        tangential[CARRIER:CARRIER + 3] = (-np.sin(psi), np.cos(psi), 1.0)
+        tangential[CARRIER : CARRIER + 3] = (-np.sin(psi), np.cos(psi), 1.0)
         tangential[p + 1] = -1.0
         k += kp * (np.outer(radial, radial) + np.outer(tangential, tangential))
     return k

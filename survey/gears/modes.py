@@ -39,8 +39,10 @@ class ModalSolution:
         """Column of the `number`-th rotational mode (1 = lowest)."""
         found = [i for i, kind in enumerate(self.types) if kind == "rotational"]
         if not 1 <= number <= len(found):
-            raise ValueError(f"parameter 'mode' = {number!r} is invalid: expected 1 to "
-                             f"{len(found)} (the system has {len(found)} rotational modes)")
+            raise ValueError(
+                f"parameter 'mode' = {number!r} is invalid: expected 1 to "
+                f"{len(found)} (the system has {len(found)} rotational modes)"
+            )
         return found[number - 1]
 
 
@@ -60,12 +62,20 @@ def modes(system: GearSystem, stiffness_model: str = "fourier") -> ModalSolution
     k0 = mean_stiffness(system, model, stiffness_model)
     eigenvalues, vectors = scipy.linalg.eigh(k0, model.mass)
     if eigenvalues[0] <= 1e-9 * eigenvalues[-1]:
-        raise ValueError("the system has a rigid-body motion (zero natural frequency): "
-                         "expected ring_fixed, carrier_rotation_fixed or torsional "
-                         "stiffness that hold every rotation")
+        raise ValueError(
+            "the system has a rigid-body motion (zero natural frequency): "
+            "expected ring_fixed, carrier_rotation_fixed or torsional "
+            "stiffness that hold every rotation"
+        )
     omega = np.sqrt(eigenvalues)
-    return ModalSolution(frequency=omega / (2 * np.pi), omega=omega, vectors=vectors,
-                         types=classify_modes(model, vectors), model=model, stiffness=k0)
+    return ModalSolution(
+        frequency=omega / (2 * np.pi),
+        omega=omega,
+        vectors=vectors,
+        types=classify_modes(model, vectors),
+        model=model,
+        stiffness=k0,
+    )
 
 
 def classify_modes(model: LumpedModel, vectors: np.ndarray) -> tuple[str, ...]:

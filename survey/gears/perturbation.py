@@ -43,8 +43,10 @@ def response_coordinates(solution: ModalSolution, column: int) -> dict[str, floa
     lm = solution.model
     n_planets = lm.sun_mesh.shape[0]
     planet_u = [abs(v[lm.index(f"planet{n}_u")]) for n in range(1, n_planets + 1)]
-    planet_xy = [np.hypot(v[lm.index(f"planet{n}_zeta")], v[lm.index(f"planet{n}_eta")])
-                 for n in range(1, n_planets + 1)]
+    planet_xy = [
+        np.hypot(v[lm.index(f"planet{n}_zeta")], v[lm.index(f"planet{n}_eta")])
+        for n in range(1, n_planets + 1)
+    ]
     return {
         "sun_rotation_peak": abs(v[lm.index("sun_u")]),
         "planet_rotation_peak": max(planet_u),
@@ -125,12 +127,14 @@ class PerturbationSolution:
         cr, entry = mesh_timing(s, mesh)
         bad = (length <= 0) | (length > cr / 2 + 1e-12)
         stiffness = mesh_stiffness(s, mesh, self.stiffness_model, with_tpm=True)
-        f0, f1 = excitation_harmonics(stiffness, cr, entry, np.where(bad, cr / 4, length),
-                                      n_harmonics=1)
+        f0, f1 = excitation_harmonics(
+            stiffness, cr, entry, np.where(bad, cr / 4, length), n_harmonics=1
+        )
         return np.where(bad, np.nan, f0), np.where(bad, np.nan, f1[..., 0])
 
-    def xi3(self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None,
-            ring_tpm_start=None) -> np.ndarray:
+    def xi3(
+        self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None, ring_tpm_start=None
+    ) -> np.ndarray:
         """Xi_3 [N kg^-1/2] broadcast over the arguments.
 
         Amounts [m] and starts [rad] default to the system's own values. The
@@ -138,10 +142,14 @@ class PerturbationSolution:
         multiply-add (Xi_3 is affine in them). Shapes out of range give NaN.
         """
         s = self.system
-        amounts = {"sun": s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
-                   "ring": s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount}
-        starts = {"sun": s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start,
-                  "ring": s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start}
+        amounts = {
+            "sun": s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
+            "ring": s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount,
+        }
+        starts = {
+            "sun": s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start,
+            "ring": s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start,
+        }
         amounts = {m: np.asarray(a, dtype=float) for m, a in amounts.items()}
         slopes = {}
         for m in MESHES:
@@ -154,19 +162,27 @@ class PerturbationSolution:
                 c = self.coefficients(sun_tpm, ring_tpm)
                 value = c.p + sum(
                     amounts[m] * (c.alpha[m] * slopes[m][0] + c.beta[m] * slopes[m][1])
-                    for m in MESHES)
+                    for m in MESHES
+                )
                 chosen = ((amounts["sun"] > 0) == sun_tpm) & ((amounts["ring"] > 0) == ring_tpm)
                 out = np.where(chosen, value, 0 if out is None else out)
         return out
 
-    def static_deflection(self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None,
-                          ring_tpm_start=None) -> np.ndarray:
+    def static_deflection(
+        self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None, ring_tpm_start=None
+    ) -> np.ndarray:
         """x_s [m]: K0 x_s = F + E^(0) for scalar relief (defaults: the system's own)."""
         s = self.system
-        relief = {"sun": (s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
-                          s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start),
-                  "ring": (s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount,
-                           s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start)}
+        relief = {
+            "sun": (
+                s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
+                s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start,
+            ),
+            "ring": (
+                s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount,
+                s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start,
+            ),
+        }
         x = self._x_torque.copy()
         for m, (amount, start) in relief.items():
             if amount > 0:
@@ -203,8 +219,10 @@ class PerturbationSolution:
         s = self.system
         zeta = s.damping_ratio if damping_ratio is None else damping_ratio
         a = np.asarray(amplitude, dtype=float)
-        amounts = {"sun": relief.get("sun_tpm_amount", s.sun_tpm_amount),
-                   "ring": relief.get("ring_tpm_amount", s.ring_tpm_amount)}
+        amounts = {
+            "sun": relief.get("sun_tpm_amount", s.sun_tpm_amount),
+            "ring": relief.get("ring_tpm_amount", s.ring_tpm_amount),
+        }
         xi3 = abs(complex(self.xi3(**relief)))
         x_s = self.static_deflection(**relief)
         stiffness_loss = np.zeros_like(a)
@@ -223,9 +241,12 @@ class PerturbationSolution:
         backbone = self.omega - stiffness_loss / (2 * self.omega)
         spread = np.sqrt(np.clip(xi3**2 - (self.omega**2 * a * zeta) ** 2, 0.0, None))
         spread = spread / (self.omega * a)
-        out = {"lower": (backbone - spread) / (2 * np.pi),
-               "upper": (backbone + spread) / (2 * np.pi),
-               "backbone": backbone / (2 * np.pi), "contact_loss": contact_loss}
+        out = {
+            "lower": (backbone - spread) / (2 * np.pi),
+            "upper": (backbone + spread) / (2 * np.pi),
+            "backbone": backbone / (2 * np.pi),
+            "contact_loss": contact_loss,
+        }
         out.update({name: a * self.coordinates[name] for name in PEAK_OUTPUTS})
         return out
 

@@ -52,8 +52,12 @@ class MeshStiffness:
         if self.is_rectangular:
             # c_l = dk / T int_{zone} exp(-j 2 pi l t) dt over a zone of `width` cycles.
             dk = self.k_max - self.k_min
-            return (dk * np.sin(np.pi * l_ * self.width) / (np.pi * l_)
-                    * np.exp(-2j * np.pi * l_ * self.centre))
+            return (
+                dk
+                * np.sin(np.pi * l_ * self.width)
+                / (np.pi * l_)
+                * np.exp(-2j * np.pi * l_ * self.centre)
+            )
         out = np.zeros(n_harmonics, dtype=complex)
         m = min(n_harmonics, len(self.table))
         out[:m] = self.table[:m]
@@ -127,8 +131,15 @@ def mesh_stiffness(s: GearSystem, mesh: str, model: str, with_tpm: bool) -> Mesh
         k_min, k_max = getattr(s, f"{mesh}_stiffness_min"), getattr(s, f"{mesh}_stiffness_max")
         width = cr - 1
         if width > 1:
-            raise ValueError(f"parameter '{mesh}_contact_ratio' = {cr!r} is invalid for the "
-                             "rectangular model: expected <= 2 (one double-contact zone)")
-        return MeshStiffness(mean=k_min + (k_max - k_min) * width, k_min=k_min, k_max=k_max,
-                             width=width, centre=(entry + width / 2) % 1.0)
+            raise ValueError(
+                f"parameter '{mesh}_contact_ratio' = {cr!r} is invalid for the "
+                "rectangular model: expected <= 2 (one double-contact zone)"
+            )
+        return MeshStiffness(
+            mean=k_min + (k_max - k_min) * width,
+            k_min=k_min,
+            k_max=k_max,
+            width=width,
+            centre=(entry + width / 2) % 1.0,
+        )
     raise ValueError(f"stiffness_model {model!r} is unknown: expected one of {STIFFNESS_MODELS}")

@@ -17,6 +17,7 @@ from .stiffness import MeshStiffness
 
 __all__ = ["excitation_harmonics", "pair_relief", "pairs_in_contact", "relief_profile"]
 
+
 def relief_profile(tau, contact_ratio: float, length) -> np.ndarray:
     """Relief h [per unit amount] of a pair `tau` cycles after it entered.
 
@@ -46,12 +47,14 @@ def pair_relief(t, contact_ratio: float, entry: float, length) -> np.ndarray:
     """Sum over the pairs in contact of h_b(t) [per unit amount]; length broadcasts
     as a leading axis against t."""
     length = np.asarray(length, dtype=float)[..., None]
-    return sum(relief_profile(age, contact_ratio, length)
-               for age in _pair_ages(t, contact_ratio, entry))
+    return sum(
+        relief_profile(age, contact_ratio, length) for age in _pair_ages(t, contact_ratio, entry)
+    )
 
 
-def excitation_harmonics(stiffness: MeshStiffness, contact_ratio: float, entry: float,
-                         length, n_harmonics: int = 1):
+def excitation_harmonics(
+    stiffness: MeshStiffness, contact_ratio: float, entry: float, length, n_harmonics: int = 1
+):
     """Mean and harmonics of F(t) = sum_b k_b h_b for a unit relief amount, exactly.
 
     Parameters
@@ -100,8 +103,9 @@ def excitation_harmonics(stiffness: MeshStiffness, contact_ratio: float, entry: 
     freq = orders[:, None] - harmonic[None, :]  # exp(j 2 pi freq tau) under the integral
     at_edges = [_primitive(q, edges, freq) for q in (0, 1)]  # (edges, orders, L+1)
     pieces = [np.einsum("km,kml->kl", weight, p[1:] - p[:-1]) for p in at_edges]
-    running = [np.concatenate([np.zeros((1, harmonic.size)), np.cumsum(p, axis=0)])
-               for p in pieces]
+    running = [
+        np.concatenate([np.zeros((1, harmonic.size)), np.cumsum(p, axis=0)]) for p in pieces
+    ]
 
     def integral_to(x):
         piece = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, mid.size - 1)
