@@ -156,16 +156,29 @@ class PerturbationSolution:
             unique, inverse = np.unique(np.asarray(starts[m], dtype=float), return_inverse=True)
             f0, f1 = self.unit_excitation(m, unique)
             slopes[m] = (f0[inverse], f1[inverse])
-        out = None
+        # Most points share one variant (amounts > 0), so the variants are applied as
+        # full-array updates only where some point uses them.
+        positive = {m: amounts[m] > 0 for m in MESHES}
+        shape = np.broadcast_shapes(
+            *(np.shape(x) for m in MESHES for x in (amounts[m], *slopes[m]))
+        )
+        out = np.empty(shape, dtype=complex)
         for sun_tpm in (False, True):
             for ring_tpm in (False, True):
+                chosen = (positive["sun"] == sun_tpm) & (positive["ring"] == ring_tpm)
+                if not np.any(chosen):
+                    continue
                 c = self.coefficients(sun_tpm, ring_tpm)
                 value = c.p + sum(
                     amounts[m] * (c.alpha[m] * slopes[m][0] + c.beta[m] * slopes[m][1])
                     for m in MESHES
                 )
-                chosen = ((amounts["sun"] > 0) == sun_tpm) & ((amounts["ring"] > 0) == ring_tpm)
-                out = np.where(chosen, value, 0 if out is None else out)
+                if np.all(chosen):
+                    out[...] = value
+                else:
+                    np.copyto(
+                        out, np.broadcast_to(value, shape), where=np.broadcast_to(chosen, shape)
+                    )
         return out
 
     def static_deflection(
