@@ -15,8 +15,8 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as a survey worker has
 
 import numpy as np  # noqa: E402
-
 from _results import write_section  # noqa: E402
+
 from survey.gears import PerturbationSolution, preset  # noqa: E402
 
 
@@ -51,6 +51,14 @@ def main():
     start_loop = loop_rate(
         starts, lambda x: system.replace(sun_tpm_amount=76.2e-6, sun_tpm_start=float(x))
     )
+    rows = [
+        ("sun_tpm_amount", amounts.size, amount_rate, "1e7", amount_loop),
+        ("sun_tpm_start", starts.size, start_rate, "1e5", start_loop),
+    ]
+    table = "\n".join(
+        f"| {axis} | {n:.0e} | {rate:.3g} | {goal} | {loop:.3g} | {rate / loop:.3g} |"
+        for axis, n, rate, goal, loop in rows
+    )
     body = f"""
 System 1, first rotational mode, fourier stiffness, all three peak outputs per point;
 one core (OMP_NUM_THREADS=1); best of several runs. Loop: a new GearSystem and
@@ -58,8 +66,7 @@ PerturbationSolution per point.
 
 | axis | points | kernel [points/s] | goal | per-point loop [points/s] | ratio |
 |---|---|---|---|---|---|
-| sun_tpm_amount | {amounts.size:.0e} | {amount_rate:.3g} | 1e7 | {amount_loop:.3g} | {amount_rate / amount_loop:.3g} |
-| sun_tpm_start | {starts.size:.0e} | {start_rate:.3g} | 1e5 | {start_loop:.3g} | {start_rate / start_loop:.3g} |
+{table}
 """
     write_section("Perturbation kernel (issue 2)", body)
 
