@@ -8,7 +8,6 @@ MAX_BLOCKS tasks however large the grid.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -50,29 +49,26 @@ class BlockLayout:
     def size(self, block: int) -> int:
         return math.prod(s.stop - s.start for s in self.region(block))
 
-    def all_regions(self):
-        ranges = [range(0, n, c) for n, c in zip(self.shape, self.chunks, strict=True)]
-        for starts in itertools.product(*ranges):
-            yield tuple(
-                slice(s, min(s + c, n))
-                for s, c, n in zip(starts, self.chunks, self.shape, strict=True)
-            )
 
-
-def plan_blocks(axes, shape, method, target: float = TARGET_SECONDS) -> BlockLayout:
+def plan_blocks(spec, method, target: float = TARGET_SECONDS) -> BlockLayout:
     """Chunk sizes: vectorised axes whole, then the innermost other axes grown
-    while the method's cost model stays under `target` seconds."""
-    axes, shape = tuple(axes), tuple(shape)
+    while the method's cost model stays under `target` seconds. A sequential
+    axis (a frequency sweep) is never split."""
+    axes, shape = tuple(spec.grid), spec.shape
     chunks = {a: (n if a in method.vector_axes else 1) for a, n in zip(axes, shape, strict=True)}
     # Split whole axes (outermost first) only where a block would be too big to hold.
     for a in axes:
-        while math.prod(chunks.values()) > MAX_POINTS and chunks[a] > 1:
+        while (
+            math.prod(chunks.values()) > MAX_POINTS
+            and chunks[a] > 1
+            and a not in method.sequential_axes
+        ):
             chunks[a] = math.ceil(chunks[a] / 2)
     for a, n in reversed(list(zip(axes, shape, strict=True))):
         if a in method.vector_axes:
             continue
         chunks[a] = _largest_within(
-            lambda c, a=a: method.cost({**chunks, a: c}),
+            lambda c, a=a: method.cost(spec, {**chunks, a: c}),
             n,
             target,
             lambda c, a=a: math.prod({**chunks, a: c}.values()),

@@ -17,6 +17,8 @@ import numpy as np
 
 from ..gears import MODE_TYPES, PARAMETERS, PEAK_OUTPUTS, PerturbationSolution, modes
 from ..gears.parameters import Parameter
+from ..gears.static import static_summary
+from ..gears.timedomain import TimeDomainModel, sweep_outputs
 
 __all__ = ["METHODS", "METHOD_PARAMETERS", "BlockResult", "Method", "Output"]
 
@@ -46,6 +48,14 @@ METHOD_PARAMETERS: dict[str, Parameter] = {
             "mesh cycles simulated per speed point (settle + record)",
             "an integer >= 1",
             _positive_int,
+        ),
+        Parameter(
+            "steps_per_cycle",
+            "1",
+            "int",
+            "fixed Runge-Kutta steps per mesh cycle of the time-domain kernel",
+            "an integer >= 16",
+            lambda v: v >= 16,
         ),
         Parameter(
             "record_cycles",
@@ -91,8 +101,13 @@ class Method:
     parameters: dict = {}
     outputs: tuple[Output, ...] = ()
     vector_axes: frozenset = frozenset()
+    sequential_axes: frozenset = frozenset()  # vectorised and never split (a sweep)
     group_cost = 1e-3  # one GearSystem: modes and set-up [s]
     point_cost = 1e-7  # one point of the vectorised axes [s]
+
+    def point_seconds(self, spec) -> float:
+        """Cost of one point of the vectorised axes [s]."""
+        return self.point_cost
 
     def extra_coords(self, spec) -> dict:
         return {}
@@ -100,11 +115,11 @@ class Method:
     def check(self, spec) -> None:
         """Raise ValueError for a spec the method cannot run (beyond parameter rules)."""
 
-    def cost(self, chunks: dict) -> float:
+    def cost(self, spec, chunks: dict) -> float:
         """Estimated seconds of a block with these chunk sizes per axis."""
         groups = math.prod(n for a, n in chunks.items() if a not in self.vector_axes)
         points = math.prod(n for a, n in chunks.items() if a in self.vector_axes)
-        return groups * (self.group_cost + points * self.point_cost)
+        return groups * (self.group_cost + points * self.point_seconds(spec))
 
     def empty(self, spec, values: dict, point_status: int) -> BlockResult:
         """A block of missing values (NaN, "") with every point at `point_status`."""
@@ -152,7 +167,7 @@ class Method:
                 continue
             bad = np.broadcast_to(result.pop("_invalid", False), sub_shape)
             for name, value in result.items():
-                target = outputs[name][index]
+                target = outputs[name][index + (Ellipsis,)]
                 target[...] = np.broadcast_to(value, sub_shape + target.shape[len(sub_shape) :])
             if np.any(bad):
                 status[index] = np.where(bad, POINT_FAILED, status[index])
@@ -249,4 +264,107 @@ class PerturbationMethod(Method):
         return result
 
 
-METHODS: dict[str, Method] = {m.name: m for m in (ModesMethod(), PerturbationMethod())}
+class TimeDomainMethod(Method):
+    """Slow sweep of mesh frequency with every tooth pair's contact (model 1)."""
+
+    name = "timedomain"
+    parameters = {
+        "mesh_frequency": None,
+        "cycles": 150,
+        "record_cycles": 30,
+        "steps_per_cycle": 128,
+    }
+    outputs = (
+        Output("sun_rotation_rms", "m", "RMS (mean removed) of sun rotational deflection u_s"),
+        Output(
+            "planet_rotation_rms",
+            "m",
+            "largest RMS (mean removed) of planet rotational deflection u_n",
+        ),
+        Output(
+            "planet_translation_rms",
+            "m",
+            "largest RMS (mean removed) of planet translational deflection",
+        ),
+        Output(
+            "contact_loss",
+            "1",
+            "fraction of the recorded time with a mesh out of contact (tooth separation)",
+        ),
+        Output(
+            "pair_contact_loss",
+            "1",
+            "fraction of the recorded time with any tooth pair out of contact "
+            "(includes separation designed in by relief)",
+        ),
+    )
+    vector_axes = frozenset({"mesh_frequency"})
+    sequential_axes = vector_axes
+    group_cost = 0.2  # modes, contact tables, static start state [s]
+    step_cost = 1.6e-6  # one RK4 step of system 1 on one core [s] (benchmarks/RESULTS.md)
+
+    def point_seconds(self, spec):
+        return spec.method_value("cycles") * spec.method_value("steps_per_cycle") * self.step_cost
+
+    def check(self, spec):
+        if "mesh_frequency" not in spec.grid and "mesh_frequency" not in spec.parameters:
+            raise ValueError(
+                "parameter 'mesh_frequency' is missing: expected it in [grid] "
+                "(a sweep, run in the order given) or in [parameters]"
+            )
+        cycles, record = spec.method_value("cycles"), spec.method_value("record_cycles")
+        for name in ("cycles", "record_cycles", "steps_per_cycle"):
+            if name in spec.grid:
+                raise ValueError(
+                    f"parameter {name!r} cannot be a survey axis of method "
+                    "'timedomain': expected it in [parameters]"
+                )
+        if record > cycles:
+            raise ValueError(
+                f"parameter 'record_cycles' = {record!r} is out of range: "
+                f"expected <= cycles ({cycles})"
+            )
+
+    def compute_group(self, spec, system, method_values, arrays):
+        frequencies = np.ravel(arrays.get("mesh_frequency", method_values["mesh_frequency"]))
+        model = TimeDomainModel(system, spec.stiffness_model, method_values["steps_per_cycle"])
+        result = model.sweep(frequencies, method_values["cycles"], method_values["record_cycles"])
+        shape = np.shape(arrays["mesh_frequency"]) if "mesh_frequency" in arrays else ()
+        out = {k: v.reshape(shape) for k, v in sweep_outputs(result).items()}
+        out["_invalid"] = ~result.ok.reshape(shape)
+        return out
+
+
+class StaticMethod(Method):
+    """Loaded STE of the sun-planet pair and static deflection of the whole gear."""
+
+    name = "static"
+    parameters = {}
+    outputs = (
+        Output(
+            "ste_rms",
+            "m",
+            "RMS (mean removed) of the loaded static transmission error "
+            "of the isolated sun-planet pair under T/N",
+        ),
+        Output("ste_peak_to_peak", "m", "peak-to-peak loaded static transmission error"),
+        Output(
+            "sun_static_rms",
+            "m",
+            "RMS (mean removed) of static sun rotational deflection over a mesh cycle",
+        ),
+        Output(
+            "sun_static_peak_to_peak",
+            "m",
+            "peak-to-peak static sun rotational deflection over a mesh cycle",
+        ),
+    )
+    group_cost = 0.015
+
+    def compute_group(self, spec, system, method_values, arrays):
+        return static_summary(system, spec.stiffness_model)
+
+
+METHODS: dict[str, Method] = {
+    m.name: m for m in (ModesMethod(), PerturbationMethod(), TimeDomainMethod(), StaticMethod())
+}

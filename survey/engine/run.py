@@ -67,7 +67,7 @@ def prepare(spec_path, store=None, scheduler="local", workers=None, overwrite=Fa
         check_scheduler(scheduler, workers)
     except ValueError as err:
         raise SpecError(str(err)) from None
-    layout = plan_blocks(spec.grid, spec.shape, method)
+    layout = plan_blocks(spec, method)
     store = Path(store) if store is not None else default_store(spec)
     resume = open_store_for(store, spec, overwrite)
     return spec, layout, store, resume
