@@ -108,7 +108,7 @@ def main(argv=None) -> int:
     print(
         f"{summary.computed_blocks:,} blocks computed, {summary.resumed_blocks:,} resumed, "
         f"{summary.failed_blocks:,} failed, {summary.lost_blocks:,} lost; "
-        f"{summary.failed_points:,} of {summary.n_points:,} points failed; "
+        f"{summary.store_failed_points:,} of {summary.n_points:,} points failed in the store; "
         f"{summary.seconds:.1f} s; store {summary.store}",
         file=sys.stderr,
     )

@@ -4,6 +4,7 @@ the run. Bad input raises before anything is written."""
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import functools
 import sys
@@ -23,6 +24,7 @@ from .store import (
     BLOCK_PARTIAL,
     FINISHED,
     create_store,
+    failure_totals,
     finish_store,
     open_store_for,
     read_block_status,
@@ -44,12 +46,19 @@ class RunSummary:
     failed_blocks: int = 0
     failed_points: int = 0
     lost_blocks: int = 0
+    store_failed_blocks: int = 0  # in the whole store, this run and earlier ones
+    store_failed_points: int = 0
     seconds: float = 0.0
     messages: list = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
-        return self.failed_blocks == 0 and self.failed_points == 0 and self.lost_blocks == 0
+        """Nothing failed or was lost, in this run or in the blocks it resumed."""
+        return (
+            self.store_failed_blocks == 0
+            and self.store_failed_points == 0
+            and self.lost_blocks == 0
+        )
 
 
 def default_store(spec: Spec) -> Path:
@@ -109,41 +118,48 @@ def run_survey(
     workers=None,
     overwrite=False,
     progress=True,
-    log=sys.stderr,
+    log=None,
 ) -> RunSummary:
     """Run (or resume) the survey of `spec_path`; see SPEC section 2."""
+    log = sys.stderr if log is None else log
     spec, layout, store, resume = prepare(spec_path, store, scheduler, workers, overwrite)
     method = METHODS[spec.method]
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     clock = time.perf_counter()
-    if not resume:
-        create_store(store, spec, method, layout)
-    status, _ = read_block_status(store)
-    pending = [b for b in range(layout.n_blocks) if status[b] not in FINISHED]
-    summary = RunSummary(
-        store=store,
-        n_blocks=layout.n_blocks,
-        n_points=spec.size,
-        resumed_blocks=layout.n_blocks - len(pending),
-    )
-    print(
-        f"{spec.name}: {spec.method} over {spec.size:,} points "
-        f"({' x '.join(f'{a} {n}' for a, n in zip(spec.grid, spec.shape, strict=True))}) "
-        f"in {layout.n_blocks:,} blocks; {summary.resumed_blocks:,} already done; "
-        f"store {store}",
-        file=log,
-    )
-    tasks = [(str(store), spec.text, layout.chunks, b) for b in pending]
-    with open_executor(scheduler, workers) as executor:
+    with contextlib.ExitStack() as stack:
+        # The scheduler starts before anything is written: a cluster that cannot start
+        # (unreachable address, missing jobqueue settings) is bad input, store untouched.
+        try:
+            executor = stack.enter_context(open_executor(scheduler, workers))
+        except (ValueError, OSError, TimeoutError) as err:
+            raise SpecError(f"--scheduler {scheduler!r} could not be started: {err}") from None
+        if not resume:
+            create_store(store, spec, method, layout)
+        status, _ = read_block_status(store)
+        pending = [b for b in range(layout.n_blocks) if status[b] not in FINISHED]
+        summary = RunSummary(
+            store=store,
+            n_blocks=layout.n_blocks,
+            n_points=spec.size,
+            resumed_blocks=layout.n_blocks - len(pending),
+        )
+        axes = " x ".join(f"{a} {n}" for a, n in zip(spec.grid, spec.shape, strict=True))
+        print(
+            f"{spec.name}: {spec.method} over {spec.size:,} points ({axes}) in "
+            f"{layout.n_blocks:,} blocks; {summary.resumed_blocks:,} already done; store {store}",
+            file=log,
+        )
         print(
             f"running on {executor.description}"
             + (f"; dashboard {executor.dashboard}" if executor.dashboard else ""),
             file=log,
         )
-        done_points = spec.size - sum(layout.size(b) for b in pending)
+        # Workers may run elsewhere (another working directory, another host with a
+        # shared file system): they get the absolute path.
+        tasks = [(str(store.resolve()), spec.text, layout.chunks, b) for b in pending]
         bar = tqdm(
             total=spec.size,
-            initial=done_points,
+            initial=spec.size - sum(layout.size(b) for b in pending),
             unit="pt",
             unit_scale=True,
             disable=not progress,
@@ -167,6 +183,7 @@ def run_survey(
                 summary.messages.append(f"block {block}: {message}")
         bar.close()
     summary.seconds = time.perf_counter() - clock
+    summary.store_failed_blocks, summary.store_failed_points = failure_totals(store)
     finish_store(
         store,
         {

@@ -55,7 +55,8 @@ class _Distributed(Executor):
     def __init__(self, client, description):
         self.client = client
         self.description = description
-        self.dashboard = getattr(client, "dashboard_link", None)
+        services = client.scheduler_info().get("services", {})
+        self.dashboard = client.dashboard_link if "dashboard" in services else None
 
     def results(self, fn, items):
         from distributed import as_completed
@@ -84,27 +85,45 @@ def jobqueue_cluster(kind: str, workers: int | None):
             "`pip install 'gear-survey[cluster]'`"
         ) from None
     cls = {"slurm": dask_jobqueue.SLURMCluster, "pbs": dask_jobqueue.PBSCluster}[kind]
-    walltime = dask.config.get(f"jobqueue.{kind}.walltime", None) or "01:00:00"
-    lifetime = max(60, _seconds(walltime) - LIFETIME_MARGIN)
-    cluster = cls(
-        walltime=walltime,
-        worker_extra_args=[
-            "--lifetime",
-            f"{lifetime}s",
-            "--lifetime-stagger",
-            f"{min(120, lifetime // 10)}s",
-        ],
-    )
+    walltime = str(dask.config.get(f"jobqueue.{kind}.walltime", None) or "01:00:00")
+    total = walltime_seconds(walltime, kind)
+    # Retire before the walltime: margin up to LIFETIME_MARGIN, stagger within it, so a
+    # batch kill never lands mid-block; the adaptive cluster submits fresh jobs.
+    margin = min(LIFETIME_MARGIN, total // 5)
+    lifetime = ["--lifetime", f"{total - margin}s", "--lifetime-stagger", f"{margin // 2}s"]
+    configured = list(dask.config.get(f"jobqueue.{kind}.worker-extra-args", None) or [])
+    try:
+        cluster = cls(walltime=walltime, worker_extra_args=configured + lifetime)
+    except ValueError as err:  # e.g. jobqueue.slurm.cores or .memory not configured
+        raise ValueError(
+            f"--scheduler {kind!r}: dask-jobqueue refused the configuration "
+            f"(dask config jobqueue.{kind}.*): {err}"
+        ) from None
     cluster.adapt(minimum_jobs=1, maximum_jobs=workers or DEFAULT_WORKERS)
     return cluster
 
 
-def _seconds(walltime: str) -> int:
-    parts = [int(p) for p in walltime.split(":")]
-    while len(parts) < 3:
-        parts.insert(0, 0)
-    hours, minutes, seconds = parts[-3:]
-    return hours * 3600 + minutes * 60 + seconds
+def walltime_seconds(walltime: str, kind: str) -> int:
+    """Seconds in a batch walltime.
+
+    Slurm: minutes, minutes:seconds, hours:minutes:seconds, days-hours,
+    days-hours:minutes, days-hours:minutes:seconds. PBS: [[hours:]minutes:]seconds.
+    """
+    try:
+        days, _, clock = walltime.rpartition("-")
+        parts = [int(p) for p in clock.split(":")]
+        if days:
+            parts += [0] * (3 - len(parts))  # days-hours[:minutes[:seconds]]
+            return int(days) * 86400 + parts[0] * 3600 + parts[1] * 60 + parts[2]
+        if kind == "slurm" and len(parts) < 3:
+            parts = parts + [0] if len(parts) == 1 else parts  # minutes[:seconds]
+            return parts[0] * 60 + parts[1]
+        hours, minutes, seconds = ([0] * (3 - len(parts)) + parts)[-3:]
+        return hours * 3600 + minutes * 60 + seconds
+    except (ValueError, IndexError):
+        raise ValueError(
+            f"jobqueue.{kind}.walltime {walltime!r} is not a walltime: expected e.g. '02:00:00'"
+        ) from None
 
 
 @contextlib.contextmanager

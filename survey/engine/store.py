@@ -35,6 +35,7 @@ __all__ = [
     "BLOCK_PENDING",
     "StoreMismatch",
     "create_store",
+    "failure_totals",
     "finish_store",
     "open_store_for",
     "read_block_status",
@@ -258,6 +259,15 @@ def read_block_status(path) -> tuple[np.ndarray, dict]:
     """block_status and the store's attrs, reading nothing else."""
     group = zarr.open_group(path, mode="r")
     return group["block_status"][:], dict(group.attrs)
+
+
+def failure_totals(path) -> tuple[int, int]:
+    """(failed blocks, failed points) recorded in the store, from the block variables."""
+    group = zarr.open_group(path, mode="r")
+    return (
+        int((group["block_status"][:] == BLOCK_FAILED).sum()),
+        int(group["block_failed_points"][:].sum()),
+    )
 
 
 def finish_store(path, run_record: dict) -> None:

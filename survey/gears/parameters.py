@@ -445,4 +445,6 @@ class GearSystem:
 
 
 def _fail(name, value, rule):
-    raise ParameterError(f"parameter {name!r} = {value!r} is invalid: expected {rule}")
+    unit = PARAMETERS[name].unit
+    shown = f"{value!r} [{unit}]" if unit != "1" else repr(value)
+    raise ParameterError(f"parameter {name!r} = {shown} is invalid: expected {rule}")

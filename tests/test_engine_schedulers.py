@@ -1,0 +1,383 @@
+"""Survey engine schedulers: a real `dask scheduler` with two `dask worker`
+processes, and the Slurm/PBS job scripts of dask-jobqueue (no batch system
+here: fake sbatch/qsub commands record what would have been submitted)."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import dask.config
+import numpy as np
+import pytest
+import xarray as xr
+
+from survey.cli import main
+from survey.engine.schedulers import jobqueue_cluster
+
+distributed = pytest.importorskip("distributed")
+
+SUMMARY = re.compile(r"([\d,]+) blocks computed, ([\d,]+) resumed")
+
+# 4 blocks of ~0.25 s (sun_planet_stiffness is a per-system axis).
+TCP_SPEC = """\
+name = "remote"
+method = "perturbation"
+system = "bahk2013-1"
+
+[grid]
+sun_planet_stiffness = { start = 4e8, stop = 8e8, num = 600 }
+sun_tpm_start = ["30 deg", "34 deg"]
+sun_tpm_amount = [0.0, 20e-6, 40e-6]
+"""
+
+OUTPUTS = (
+    "natural_frequency",
+    "sun_rotation_peak",
+    "planet_rotation_peak",
+    "planet_translation_peak",
+)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def dask_command() -> list[str]:
+    found = Path(sys.executable).with_name("dask")
+    if found.exists():
+        return [str(found)]
+    which = shutil.which("dask")
+    if which is None:
+        pytest.skip("the `dask` command is not installed")
+    return [which]
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """SIGTERM the process group of `proc`, SIGKILL after 10 s."""
+    if proc.poll() is not None:
+        return
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    except ProcessLookupError:
+        pass
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """tcp://127.0.0.1:PORT of a `dask scheduler` with two single-threaded workers,
+    all started in their own directory (not the directory of the test's runs)."""
+    home = tmp_path_factory.mktemp("dask-cluster")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask_cli = dask_command()
+    procs = []
+    logs = []
+
+    def start(args, name):
+        log = open(home / f"{name}.log", "w")  # noqa: SIM115 - closed in the finally
+        logs.append(log)
+        procs.append(
+            subprocess.Popen(
+                [*dask_cli, *args],
+                cwd=home,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        )
+
+    try:
+        start(
+            ["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            "scheduler",
+        )
+        for i in range(2):
+            start(
+                [
+                    "worker",
+                    address,
+                    "--nthreads",
+                    "1",
+                    "--no-dashboard",
+                    "--local-directory",
+                    str(home / f"worker{i}"),
+                ],
+                f"worker{i}",
+            )
+        with distributed.Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for proc in reversed(procs):
+            stop(proc)
+        for log in logs:
+            log.close()
+
+
+def spec_calls(address: str, reset: bool) -> int:
+    """Total calls of the worker-side spec cache (one per block run) on the cluster."""
+
+    def calls():
+        from survey.engine import run
+
+        info = run._spec.cache_info()
+        if reset:
+            run._spec.cache_clear()
+        return info.hits + info.misses
+
+    with distributed.Client(address, timeout=30) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        return sum(client.run(calls).values())
+
+
+def blocks_computed(stderr: str) -> int:
+    found = SUMMARY.findall(stderr)
+    assert found, stderr
+    return int(found[-1][0].replace(",", ""))
+
+
+def assert_same_results(path_a, path_b) -> None:
+    with xr.open_zarr(path_a) as a, xr.open_zarr(path_b) as b:
+        assert set(a.data_vars) == set(b.data_vars)
+        for name in a.coords:
+            np.testing.assert_array_equal(a[name].values, b[name].values)
+        for name in a.data_vars:
+            if name == "block_seconds":
+                continue
+            x, y = a[name].values, b[name].values
+            assert x.dtype == y.dtype, name
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
+        assert np.all(a["block_status"].values == 1)
+        for name in OUTPUTS:
+            assert np.all(np.isfinite(a[name].values)), name
+
+
+# --------------------------------------------------------------------------------------
+# 2. a running dask scheduler with two workers
+
+
+def run_cli(args, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", "survey.cli", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def test_tcp_scheduler_matches_synchronous(dask_cluster, tmp_path):
+    spec = tmp_path / "remote.toml"
+    spec.write_text(TCP_SPEC)
+    spec_calls(dask_cluster, reset=True)
+
+    remote = tmp_path / "remote.zarr"  # absolute: the workers run elsewhere
+    proc = run_cli(
+        ["run", spec, "--store", remote, "--scheduler", dask_cluster, "--no-progress"],
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert f"Dask scheduler at {dask_cluster}" in proc.stderr
+    n_blocks = blocks_computed(proc.stderr)
+    assert n_blocks >= 3
+    # Every block ran on the cluster's workers, not in the client.
+    assert spec_calls(dask_cluster, reset=True) == n_blocks
+
+    local = tmp_path / "synchronous.zarr"
+    proc = run_cli(
+        ["run", spec, "--store", local, "--scheduler", "synchronous", "--no-progress"],
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert blocks_computed(proc.stderr) == n_blocks
+    assert_same_results(remote, local)
+
+
+def test_tcp_scheduler_with_default_relative_store(dask_cluster, tmp_path):
+    (tmp_path / "remote.toml").write_text(TCP_SPEC)
+    proc = run_cli(
+        ["run", "remote.toml", "--scheduler", dask_cluster, "--no-progress"], cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "0 lost" in proc.stderr
+    with xr.open_zarr(tmp_path / "store" / "remote.zarr") as ds:
+        assert np.all(ds["block_status"].values == 1)
+        assert np.all(np.isfinite(ds["sun_rotation_peak"].values))
+
+
+# --------------------------------------------------------------------------------------
+# 5. Slurm and PBS through dask-jobqueue: job scripts and cluster settings
+
+FAKE_SUBMIT = """#!/bin/sh
+# fake {name}: keep the job script, answer like the real command
+cat "$1" >> "$(dirname "$0")/submitted.txt"
+echo '----' >> "$(dirname "$0")/submitted.txt"
+echo "{answer}"
+"""
+FAKE_CANCEL = """#!/bin/sh
+echo "$(basename "$0") $@" >> "$(dirname "$0")/cancelled.txt"
+"""
+KINDS = {
+    "slurm": {
+        "walltime_line": "#SBATCH -t {walltime}",
+        "submit": "sbatch",
+        "cancel": "scancel",
+        "answer": "Submitted batch job 4242",
+    },
+    "pbs": {
+        "walltime_line": "#PBS -l walltime={walltime}",
+        "submit": "qsub",
+        "cancel": "qdel",
+        "answer": "4242.pbs-server",
+    },
+}
+
+
+@pytest.fixture
+def batch_system(tmp_path, monkeypatch):
+    """Fake sbatch/scancel/qsub/qdel first on PATH; returns their directory."""
+    pytest.importorskip("dask_jobqueue")
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    for kind in KINDS.values():
+        submit = bin_dir / kind["submit"]
+        submit.write_text(FAKE_SUBMIT.format(name=kind["submit"], answer=kind["answer"]))
+        cancel = bin_dir / kind["cancel"]
+        cancel.write_text(FAKE_CANCEL)
+        for path in (submit, cancel):
+            path.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bin_dir}{os.pathsep}{os.environ['PATH']}")
+    return bin_dir
+
+
+def jobqueue_config(kind, walltime, **extra):
+    config = {
+        f"jobqueue.{kind}.walltime": walltime,
+        f"jobqueue.{kind}.cores": 1,
+        f"jobqueue.{kind}.memory": "4GB",
+        # no fixed dashboard port 8787 for the cluster's scheduler
+        f"jobqueue.{kind}.scheduler-options": {"dashboard_address": ":0"},
+    }
+    config.update({f"jobqueue.{kind}.{k}": v for k, v in extra.items()})
+    return config
+
+
+def lifetime_of(script: str) -> tuple[int, int]:
+    """(--lifetime, --lifetime-stagger) in seconds from a job script."""
+    lifetime = re.search(r"--lifetime[ =](\d+)s\b", script)
+    stagger = re.search(r"--lifetime-stagger[ =](\d+)s\b", script)
+    assert lifetime, script
+    return int(lifetime.group(1)), int(stagger.group(1)) if stagger else 0
+
+
+def wait_for_submission(bin_dir: Path, timeout=20.0) -> str:
+    path = bin_dir / "submitted.txt"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and "----" in path.read_text():
+            return path.read_text()
+        time.sleep(0.1)
+    raise AssertionError("the adaptive cluster submitted no job (minimum_jobs=1)")
+
+
+@pytest.mark.parametrize("kind", ["slurm", "pbs"])
+def test_jobqueue_cluster_job_script(kind, batch_system):
+    with dask.config.set(jobqueue_config(kind, "02:00:00")):
+        cluster = jobqueue_cluster(kind, 3)
+        try:
+            script = cluster.job_script()
+            assert KINDS[kind]["walltime_line"].format(walltime="02:00:00") in script
+            lifetime, stagger = lifetime_of(script)
+            # The worker retires (even with the stagger) before the walltime kill...
+            assert lifetime + stagger < 2 * 3600
+            # ...but not absurdly early.
+            assert lifetime >= 3600
+            assert "--nthreads 1" in script
+            adaptive = cluster._adaptive
+            assert adaptive is not None, "jobqueue_cluster should make the cluster adaptive"
+            assert (adaptive.minimum, adaptive.maximum) == (1, 3)
+            # The adaptive cluster submits its first job with that very script.
+            submitted = wait_for_submission(batch_system)
+            assert KINDS[kind]["walltime_line"].format(walltime="02:00:00") in submitted
+            assert lifetime_of(submitted) == (lifetime, stagger)
+        finally:
+            cluster.close()
+    assert (batch_system / "cancelled.txt").read_text().split() == [KINDS[kind]["cancel"], "4242"]
+
+
+@pytest.mark.parametrize(
+    ("walltime", "seconds"), [("00:30:00", 1800), ("12:00:00", 43200), ("45:00", 2700)]
+)
+def test_jobqueue_lifetime_follows_walltime(walltime, seconds, batch_system):
+    with dask.config.set(jobqueue_config("pbs", walltime)):
+        cluster = jobqueue_cluster("pbs", 2)
+        try:
+            lifetime, stagger = lifetime_of(cluster.job_script())
+        finally:
+            cluster.close()
+    assert seconds / 2 < lifetime < lifetime + stagger < seconds
+
+
+def test_slurm_walltime_with_days(batch_system):
+    with dask.config.set(jobqueue_config("slurm", "1-00:00:00")):
+        cluster = jobqueue_cluster("slurm", 2)
+        try:
+            script = cluster.job_script()
+        finally:
+            cluster.close()
+    assert "#SBATCH -t 1-00:00:00" in script
+    lifetime, stagger = lifetime_of(script)
+    assert 23 * 3600 < lifetime < lifetime + stagger < 24 * 3600
+
+
+def test_slurm_walltime_in_minutes(batch_system):
+    with dask.config.set(jobqueue_config("slurm", "90")):
+        cluster = jobqueue_cluster("slurm", 2)
+        try:
+            lifetime, stagger = lifetime_of(cluster.job_script())
+        finally:
+            cluster.close()
+    assert 3600 < lifetime < lifetime + stagger < 90 * 60
+
+
+def test_jobqueue_keeps_configured_worker_extra_args(batch_system):
+    config = jobqueue_config(
+        "slurm", "02:00:00", **{"worker-extra-args": ["--resources", "GPU=1"]}
+    )
+    with dask.config.set(config):
+        cluster = jobqueue_cluster("slurm", 2)
+        try:
+            script = cluster.job_script()
+        finally:
+            cluster.close()
+    assert "--lifetime" in script
+    assert "--resources GPU=1" in script
+
+
+def test_slurm_without_cluster_config_is_bad_input(batch_system, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "remote.toml").write_text(TCP_SPEC)
+    config = {"jobqueue.slurm.cores": None, "jobqueue.slurm.memory": None}
+    try:
+        with dask.config.set(config):
+            code = main(["run", "remote.toml", "--scheduler", "slurm", "--no-progress"])
+    finally:
+        stored = (tmp_path / "store").exists()
+    assert code == 2
+    assert "cores" in capsys.readouterr().err
+    assert not stored
