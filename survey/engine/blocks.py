@@ -55,7 +55,7 @@ def plan_blocks(spec, method, target: float = TARGET_SECONDS) -> BlockLayout:
     while the method's cost model stays under `target` seconds. A sequential
     axis (a frequency sweep) is never split."""
     axes, shape = tuple(spec.grid), spec.shape
-    chunks = {a: (n if a in method.vector_axes else 1) for a, n in zip(axes, shape, strict=True)}
+    chunks = {a: (n if method.is_vector(spec, a) else 1) for a, n in zip(axes, shape, strict=True)}
     # Split whole axes (outermost first) only where a block would be too big to hold.
     for a in axes:
         while (
@@ -65,7 +65,7 @@ def plan_blocks(spec, method, target: float = TARGET_SECONDS) -> BlockLayout:
         ):
             chunks[a] = math.ceil(chunks[a] / 2)
     for a, n in reversed(list(zip(axes, shape, strict=True))):
-        if a in method.vector_axes:
+        if method.is_vector(spec, a):
             continue
         chunks[a] = _largest_within(
             lambda c, a=a: method.cost(spec, {**chunks, a: c}),

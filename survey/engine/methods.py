@@ -19,6 +19,7 @@ from ..gears import MODE_TYPES, PARAMETERS, PEAK_OUTPUTS, PerturbationSolution, 
 from ..gears.parameters import Parameter
 from ..gears.static import static_summary
 from ..gears.timedomain import TimeDomainModel, sweep_outputs
+from .sampling import SAMPLE
 
 __all__ = ["METHODS", "METHOD_PARAMETERS", "BlockResult", "Method", "Output"]
 
@@ -105,6 +106,12 @@ class Method:
     group_cost = 1e-3  # one GearSystem: modes and set-up [s]
     point_cost = 1e-7  # one point of the vectorised axes [s]
 
+    def is_vector(self, spec, axis: str) -> bool:
+        """Whether `axis` is vectorised; the sample axis is when every sampled name is."""
+        if axis == SAMPLE:
+            return all(name in self.vector_axes for name in spec.sample)
+        return axis in self.vector_axes
+
     def point_seconds(self, spec) -> float:
         """Cost of one point of the vectorised axes [s]."""
         return self.point_cost
@@ -117,8 +124,8 @@ class Method:
 
     def cost(self, spec, chunks: dict) -> float:
         """Estimated seconds of a block with these chunk sizes per axis."""
-        groups = math.prod(n for a, n in chunks.items() if a not in self.vector_axes)
-        points = math.prod(n for a, n in chunks.items() if a in self.vector_axes)
+        groups = math.prod(n for a, n in chunks.items() if not self.is_vector(spec, a))
+        points = math.prod(n for a, n in chunks.items() if self.is_vector(spec, a))
         return groups * (self.group_cost + points * self.point_seconds(spec))
 
     def empty(self, spec, values: dict, point_status: int) -> BlockResult:
@@ -145,17 +152,26 @@ class Method:
             result_block.messages,
         )
         base = spec.base_system()
-        group_axes = [a for a in axes if a not in self.vector_axes]
-        vec_axes = [a for a in axes if a in self.vector_axes]
+        group_axes = [a for a in axes if not self.is_vector(spec, a)]
+        vec_axes = [a for a in axes if self.is_vector(spec, a)]
         sub_shape = tuple(len(values[a]) for a in vec_axes)
-        arrays = {
-            a: np.reshape(values[a], [-1 if b == a else 1 for b in vec_axes]) for a in vec_axes
-        }
+        arrays = {}
+        for a in vec_axes:
+            shape = [-1 if b == a else 1 for b in vec_axes]
+            if a == SAMPLE:  # rows: each sampled name varies along the sample axis
+                arrays.update({k: np.reshape(v[values[a]], shape) for k, v in spec.sample.items()})
+            else:
+                arrays[a] = np.reshape(values[a], shape)
         for combo in itertools.product(*(range(len(values[a])) for a in group_axes)):
             index = tuple(
                 combo[group_axes.index(a)] if a in group_axes else slice(None) for a in axes
             )
-            fixed = {a: _scalar(values[a][i]) for a, i in zip(group_axes, combo, strict=True)}
+            fixed = {}
+            for a, i in zip(group_axes, combo, strict=True):
+                if a == SAMPLE:
+                    fixed.update({k: _scalar(v[values[a][i]]) for k, v in spec.sample.items()})
+                else:
+                    fixed[a] = _scalar(values[a][i])
             try:
                 system = base.replace(**{k: v for k, v in fixed.items() if k in PARAMETERS})
                 method_values = {k: fixed.get(k, spec.method_value(k)) for k in self.parameters}
@@ -291,6 +307,15 @@ class TimeDomainMethod(Method):
             "1",
             "fraction of the recorded time with a mesh out of contact (tooth separation)",
         ),
+        *(
+            Output(
+                f"perturbation_{name}_rms",
+                "m",
+                f"{name.replace('_', ' ')} RMS from the perturbation solution (Eq. 28) along "
+                "the same sweep, nearest rotational mode",
+            )
+            for name in ("sun_rotation", "planet_rotation", "planet_translation")
+        ),
         Output(
             "pair_contact_loss",
             "1",
@@ -307,6 +332,11 @@ class TimeDomainMethod(Method):
         return spec.method_value("cycles") * spec.method_value("steps_per_cycle") * self.step_cost
 
     def check(self, spec):
+        if "mesh_frequency" in spec.sample:
+            raise ValueError(
+                "[sample.bounds] mesh_frequency cannot be sampled for method "
+                "'timedomain': expected it in [grid] (a sweep)"
+            )
         if "mesh_frequency" not in spec.grid and "mesh_frequency" not in spec.parameters:
             raise ValueError(
                 "parameter 'mesh_frequency' is missing: expected it in [grid] "
@@ -331,8 +361,35 @@ class TimeDomainMethod(Method):
         result = model.sweep(frequencies, method_values["cycles"], method_values["record_cycles"])
         shape = np.shape(arrays["mesh_frequency"]) if "mesh_frequency" in arrays else ()
         out = {k: v.reshape(shape) for k, v in sweep_outputs(result).items()}
+        out.update(
+            {
+                k: v.reshape(shape)
+                for k, v in perturbation_sweep(system, spec.stiffness_model, frequencies).items()
+            }
+        )
         out["_invalid"] = ~result.ok.reshape(shape)
         return out
+
+
+def perturbation_sweep(system, stiffness_model, frequencies) -> dict:
+    """The perturbation solution's sweep response (Eq. 28) at each mesh frequency,
+    from the rotational mode whose natural frequency is nearest; NaN if the
+    frequencies are not monotone (no sweep to follow)."""
+    names = ("sun_rotation", "planet_rotation", "planet_translation")
+    out = {f"perturbation_{n}_rms": np.full(frequencies.size, np.nan) for n in names}
+    steps = np.diff(frequencies)
+    if np.any(steps > 0) and np.any(steps < 0):
+        return out
+    count = modes(system, stiffness_model).types.count("rotational")
+    solutions = [PerturbationSolution(system, stiffness_model, m) for m in range(1, count + 1)]
+    natural = np.array([s.natural_frequency for s in solutions])
+    nearest = np.argmin(np.abs(frequencies[:, None] - natural[None, :]), axis=1)
+    for m in np.unique(nearest):
+        response = solutions[m].sweep(frequencies)
+        chosen = nearest == m
+        for n in names:
+            out[f"perturbation_{n}_rms"][chosen] = response[f"{n}_rms"][chosen]
+    return out
 
 
 class StaticMethod(Method):

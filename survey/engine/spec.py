@@ -19,6 +19,7 @@ import numpy as np
 from ..gears import PARAMETERS, PRESETS, STIFFNESS_MODELS, GearSystem, ParameterError, preset
 from ..gears.parameters import Parameter
 from .methods import METHOD_PARAMETERS, METHODS
+from .sampling import SAMPLE, SAMPLERS, draw_sample
 from .units import to_si
 
 __all__ = ["Spec", "SpecError", "load_spec", "parse_spec"]
@@ -28,7 +29,16 @@ class SpecError(ValueError):
     """The spec is not valid; the message names key, value and expectation."""
 
 
-_TOP_KEYS = {"name", "method", "system", "stiffness_model", "parameters", "grid", "description"}
+_TOP_KEYS = {
+    "name",
+    "method",
+    "system",
+    "stiffness_model",
+    "parameters",
+    "grid",
+    "sample",
+    "description",
+}
 _NOT_AXES = {"n_planets", "planet_angles"}  # they change the model's size
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -48,6 +58,8 @@ class Spec:
     grid: dict
     text: str = field(repr=False)
     description: str = ""
+    sample: dict = field(default_factory=dict)  # sampled name -> values along `sample`
+    sampling: dict = field(default_factory=dict)  # method, n, seed, bounds (SI)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -68,6 +80,8 @@ class Spec:
             "parameters": {k: _jsonable(v) for k, v in sorted(self.parameters.items())},
             "grid": [[k, _jsonable(v)] for k, v in self.grid.items()],
         }
+        if self.sampling:
+            content["sample"] = {k: _jsonable(v) for k, v in sorted(self.sampling.items())}
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
 
     def method_value(self, name: str):
@@ -132,6 +146,9 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
                 "size): expected it in [parameters]"
             )
         grid[key] = _axis(key, value, accepted, method)
+    sampling, sample = _sampling(_table(raw, "sample"), accepted, method, parameters, grid)
+    if sample:
+        grid = {SAMPLE: np.arange(len(next(iter(sample.values())))), **grid}
     spec = Spec(
         name=name,
         method=method,
@@ -141,6 +158,8 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
         grid=grid,
         text=text,
         description=str(raw.get("description", "")),
+        sample=sample,
+        sampling=sampling,
     )
     _check_system(spec)
     return spec
@@ -255,13 +274,63 @@ def _axis(name, value, accepted, method):
     return values
 
 
+def _sampling(table, accepted, method, parameters, grid):
+    """[sample]: method, n, seed and {name: [low, high]} bounds -> (settings, rows)."""
+    if not table:
+        return {}, {}
+    unknown = sorted(set(table) - {"method", "n", "seed", "bounds"})
+    if unknown:
+        raise SpecError(
+            f"[sample] key {unknown[0]!r} is unknown: expected method, n, seed, bounds"
+        )
+    kind = table.get("method", "sobol")
+    if kind not in SAMPLERS:
+        raise SpecError(f"[sample] method = {kind!r} is unknown: expected one of {SAMPLERS}")
+    n, seed = table.get("n", 64), table.get("seed", 0)
+    for key, value in (("n", n), ("seed", seed)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int)
+            or value < (1 if key == "n" else 0)
+        ):
+            raise SpecError(
+                f"[sample] {key} = {value!r} is invalid: expected an integer "
+                f"{'>= 1' if key == 'n' else '>= 0'}"
+            )
+    bounds = {}
+    raw_bounds = table.get("bounds", {})
+    if not isinstance(raw_bounds, dict) or not raw_bounds:
+        raise SpecError("[sample.bounds] is missing or empty: expected name = [low, high]")
+    for name, pair in raw_bounds.items():
+        where = f"[sample.bounds] {name}"
+        if name in parameters or name in grid or name == SAMPLE:
+            raise SpecError(f"{where} is also in [parameters] or [grid]: expected one place")
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise SpecError(f"{where} = {pair!r} is invalid: expected [low, high]")
+        lo, hi = (_value(name, v, accepted, method, "[sample.bounds]") for v in pair)
+        if _describe(name).kind != "float" or not lo < hi:
+            raise SpecError(
+                f"{where} = {pair!r} is invalid: expected a real-valued parameter with low < high"
+            )
+        bounds[name] = (lo, hi)
+    settings = {
+        "method": kind,
+        "n": n,
+        "seed": seed,
+        "bounds": {k: list(v) for k, v in bounds.items()},
+    }
+    return settings, draw_sample(kind, n, seed, bounds)
+
+
 def _check_system(spec: Spec) -> None:
     """Each fixed value and each grid value on its own must give a valid system."""
     try:
         base = spec.base_system()
     except ParameterError as err:
         raise SpecError(f"[parameters] {err}") from None
-    for name, values in spec.grid.items():
+    axes = dict(spec.grid)
+    axes.update({k: np.array(v) for k, v in spec.sampling.get("bounds", {}).items()})
+    for name, values in axes.items():
         if name not in PARAMETERS:
             continue
         for v in values:

@@ -27,6 +27,7 @@ from .. import __version__
 from ..gears import PARAMETERS
 from .blocks import BlockLayout
 from .methods import METHOD_PARAMETERS, POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult
+from .sampling import SAMPLE
 
 __all__ = [
     "BLOCK_DONE",
@@ -90,6 +91,8 @@ def _versions() -> dict:
 
 
 def _axis_attrs(name: str) -> dict:
+    if name == SAMPLE:
+        return {"units": "1", "long_name": "row of the sampled design (SALib order)"}
     p = PARAMETERS.get(name) or METHOD_PARAMETERS[name]
     return {"units": p.unit, "long_name": p.description}
 
@@ -97,6 +100,8 @@ def _axis_attrs(name: str) -> dict:
 def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
     axes = list(spec.grid)
     coords = {a: xr.Variable(a, np.asarray(v), attrs=_axis_attrs(a)) for a, v in spec.grid.items()}
+    for name, values in spec.sample.items():  # the sampled parameters, row by row
+        coords[name] = xr.Variable(SAMPLE, values, attrs=_axis_attrs(name))
     extra = method.extra_coords(spec)
     for dim, values in extra.items():
         coords[dim] = xr.Variable(dim, values, attrs={"units": "1", "long_name": "mode number"})
@@ -157,6 +162,7 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
         "block_axes": axes,
         "block_chunks": list(layout.chunks),
         "n_points": spec.size,
+        "sampling": json.dumps(spec.sampling),
         "n_blocks": n,
         "runs": "[]",
         "template_complete": False,

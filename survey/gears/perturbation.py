@@ -263,6 +263,50 @@ class PerturbationSolution:
         out.update({name: a * self.coordinates[name] for name in PEAK_OUTPUTS})
         return out
 
+    def sweep(self, frequencies, damping_ratio=None, points: int = 4000, **relief) -> dict:
+        """Response along a slow, monotone sweep of mesh frequency [Hz], in the order given.
+
+        The Eq. (28) curve is walked as one path: the upper branch from small
+        amplitude up to the peak, then the lower branch back down. A downward
+        sweep follows the path forward and an upward sweep backward; where the
+        path folds back (softening with tooth separation) the first crossing
+        further along is the jump. Returns PEAK_OUTPUTS renamed *_rms (RMS of a
+        sinusoid, a / sqrt 2) [m], "modal_amplitude" [kg^1/2 m] and "contact_loss" [1].
+        """
+        f = np.asarray(frequencies, dtype=float)
+        steps = np.diff(f)
+        if np.any(steps > 0) and np.any(steps < 0):
+            raise ValueError("mesh_frequency must be monotone for a sweep (up or down)")
+        a_peak = float(self.peak_modal_amplitude(damping_ratio, **relief))
+        a = a_peak * np.linspace(1e-4, 1.0, points)
+        curve = self.frequency_response(a, damping_ratio, **relief)
+        path_f = np.concatenate([curve["upper"], curve["lower"][::-1]])
+        path_a = np.concatenate([a, a[::-1]])
+        path_loss = np.concatenate([curve["contact_loss"], curve["contact_loss"][::-1]])
+        upward = f.size > 1 and f[-1] > f[0]
+        if upward:  # walk the same path from its other end
+            path_f, path_a, path_loss = -path_f[::-1], path_a[::-1], path_loss[::-1]
+        target = -f if upward else f
+        amplitude, loss = np.empty(f.size), np.empty(f.size)
+        i = 0
+        for k, value in enumerate(target):
+            while i + 1 < path_f.size and path_f[i + 1] >= value:
+                i += 1
+            if path_f[i] < value:  # before the path starts: far from resonance
+                amplitude[k], loss[k] = path_a[i], path_loss[i]
+                continue
+            j = min(i + 1, path_f.size - 1)
+            span = path_f[i] - path_f[j]
+            w = 0.0 if span <= 0 else (path_f[i] - value) / span
+            amplitude[k] = path_a[i] + w * (path_a[j] - path_a[i])
+            loss[k] = path_loss[i] + w * (path_loss[j] - path_loss[i])
+        out = {
+            name.replace("_peak", "_rms"): amplitude / np.sqrt(2) * self.coordinates[name]
+            for name in PEAK_OUTPUTS
+        }
+        out.update({"modal_amplitude": amplitude, "contact_loss": loss})
+        return out
+
     def peak_modal_amplitude(self, damping_ratio=None, **relief) -> np.ndarray:
         """a_i = |Xi_3| / (w_i^2 zeta_i) [kg^1/2 m] (Eq. 29)."""
         zeta = self.system.damping_ratio if damping_ratio is None else damping_ratio
