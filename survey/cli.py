@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from .engine.run import run_survey
-from .engine.spec import SpecError
+from .engine.spec import SpecError, load_suite
 from .engine.store import BLOCK_MEANINGS, StoreMismatch, read_block_status
 
 __all__ = ["main"]
@@ -48,7 +48,157 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     status = sub.add_parser("status", help="blocks and points done in a store")
     status.add_argument("store", help="zarr store path")
+    plot = sub.add_parser("plot", help="one figure of a store variable (PNG)")
+    plot.add_argument("store", help="zarr store path")
+    plot.add_argument("variable", help="output variable, e.g. sun_rotation_peak")
+    plot.add_argument("--x", help="axis along the horizontal (default: the first long axis)")
+    plot.add_argument("--y", help="second axis: a contour map over x and y")
+    plot.add_argument("--hue", help="axis with one line per value")
+    plot.add_argument(
+        "--sel",
+        action="append",
+        default=[],
+        metavar="AXIS=VALUE",
+        help="fix an axis at its nearest value (SI), repeatable",
+    )
+    plot.add_argument("--out", help="PNG path (default: <store>.<variable>.png)")
+    compare = sub.add_parser(
+        "compare",
+        help="STE and static deflection against a dynamic "
+        "response over the same relief axis (twin-axes PNG, optima)",
+    )
+    compare.add_argument("static", help="store of a `static` survey")
+    compare.add_argument("dynamic", help="store of a `perturbation` or `timedomain` survey")
+    compare.add_argument("--axis", default="sun_tpm_amount", help="relief axis")
+    compare.add_argument(
+        "--variable",
+        default="sun_rotation_peak",
+        help="dynamic variable (a timedomain *_rms is maximised over mesh_frequency first)",
+    )
+    compare.add_argument("--out", help="PNG path (default: <dynamic store>.ste_vs_dynamic.png)")
+    report = sub.add_parser("report", help="PNGs and a markdown summary of optima")
+    report.add_argument("store", help="zarr store path")
+    report.add_argument("--out", help="folder (default: <store>.report beside the store)")
     return parser
+
+
+def _plot(args) -> int:
+    from .analysis.figures import plot_map, plot_response, plot_sweep, save
+    from .analysis.report import open_store
+
+    try:
+        ds = open_store(args.store)
+    except FileNotFoundError as err:
+        print(f"survey: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.variable not in ds:
+        print(
+            f"survey: error: VARIABLE {args.variable!r} is not in the store: expected one of "
+            f"{sorted(v for v in ds.data_vars if 'block' not in ds[v].dims)}",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    selection = {}
+    for item in args.sel:
+        axis, _, value = item.partition("=")
+        if axis not in ds.dims or not value:
+            print(
+                f"survey: error: --sel {item!r} is invalid: expected AXIS=VALUE with AXIS "
+                f"one of {list(ds[args.variable].dims)}",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
+        selection[axis] = float(value)
+    da = ds[args.variable].sel(selection, method="nearest") if selection else ds[args.variable]
+    for name in (args.x, args.y, args.hue):
+        if name is not None and name not in da.dims:
+            print(
+                f"survey: error: axis {name!r} is not a dimension of {args.variable!r}: "
+                f"expected one of {list(da.dims)}",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
+    x = args.x or next(d for d in da.dims if da.sizes[d] > 1)
+    keep = [d for d in (x, args.y, args.hue) if d]
+    da = da.isel({d: 0 for d in da.dims if d not in keep})
+    if (
+        args.variable.endswith("_rms")
+        and f"perturbation_{args.variable}" in ds
+        and x == ("mesh_frequency")
+    ):
+        both = ds[[args.variable, f"perturbation_{args.variable}"]]
+        both = both.sel(selection, method="nearest") if selection else both
+        both = both.isel({d: 0 for d in both[args.variable].dims if d not in keep})
+        fig = plot_sweep(both, args.variable, args.hue)
+    elif args.y:
+        fig = plot_map(da, x, args.y)
+    else:
+        fig = plot_response(da, x, args.hue)
+    out = args.out or f"{str(args.store).rstrip('/')}.{args.variable}.png"
+    save(fig, out)
+    print(out)
+    return EXIT_OK
+
+
+def _compare(args) -> int:
+    from .analysis.compare import ste_vs_dynamic
+    from .analysis.figures import display, plot_ste_vs_dynamic, save
+    from .analysis.report import open_store
+
+    try:
+        static, dynamic = open_store(args.static), open_store(args.dynamic)
+    except FileNotFoundError as err:
+        print(f"survey: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    problems = [
+        f"{label} store has no {name!r}"
+        for label, ds, name in (
+            ("static", static, "ste_rms"),
+            ("dynamic", dynamic, args.variable),
+            ("static", static, args.axis),
+            ("dynamic", dynamic, args.axis),
+        )
+        if name not in ds.variables
+    ]
+    if problems:
+        print(
+            f"survey: error: {problems[0]}: expected a static store and a dynamic store "
+            f"over --axis {args.axis!r}",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    response = dynamic[args.variable]
+    if "mesh_frequency" in response.dims:  # a sweep: its peak is the response
+        response = response.max("mesh_frequency").assign_attrs(response.attrs)
+    keep = {args.axis}
+    static = static.isel({d: 0 for d in static.dims if d not in keep and d != "block"})
+    response = response.isel({d: 0 for d in response.dims if d not in keep})
+    table = ste_vs_dynamic(
+        static, response.to_dataset(name=args.variable), args.axis, args.variable
+    )
+    for criterion in table.criterion.values:
+        row = table.sel(criterion=criterion)
+        amount, _ = display(row[f"optimal_{args.axis}"])
+        print(
+            f"{criterion:>24}: minimum at {args.axis} = {float(amount):.4g} "
+            f"{'um' if static[args.axis].attrs.get('units') == 'm' else ''}"
+        )
+    out = args.out or f"{str(args.dynamic).rstrip('/')}.ste_vs_dynamic.png"
+    save(plot_ste_vs_dynamic(static, response.rename(args.variable), args.axis), out)
+    print(out)
+    return EXIT_OK
+
+
+def _report(args) -> int:
+    from .analysis.report import report
+
+    try:
+        out = report(args.store, args.out)
+    except FileNotFoundError as err:
+        print(f"survey: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(out / "summary.md")
+    return EXIT_OK
 
 
 def _status(path: str) -> int:
@@ -87,9 +237,34 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "status":
         return _status(args.store)
+    if args.command == "plot":
+        return _plot(args)
+    if args.command == "report":
+        return _report(args)
+    if args.command == "compare":
+        return _compare(args)
+    try:
+        suite = load_suite(args.spec)
+    except SpecError as err:
+        print(f"survey: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if suite:
+        if args.store:
+            print(
+                "survey: error: --store does not apply to a suite (each spec writes "
+                "store/<name>.zarr): expected no --store",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
+        codes = [_run(path, args) for path in suite]
+        return max(codes)
+    return _run(args.spec, args)
+
+
+def _run(spec, args) -> int:
     try:
         summary = run_survey(
-            args.spec,
+            spec,
             store=args.store,
             scheduler=args.scheduler,
             workers=args.workers,

@@ -22,7 +22,7 @@ from .methods import METHOD_PARAMETERS, METHODS
 from .sampling import SAMPLE, SAMPLERS, draw_sample
 from .units import to_si
 
-__all__ = ["Spec", "SpecError", "load_spec", "parse_spec"]
+__all__ = ["Spec", "SpecError", "load_spec", "load_suite", "parse_spec"]
 
 
 class SpecError(ValueError):
@@ -112,6 +112,34 @@ def load_spec(path: str | Path) -> Spec:
     except OSError as err:
         raise SpecError(f"spec file {str(path)!r} cannot be read: {err.strerror}") from None
     return parse_spec(text, source=str(path))
+
+
+def load_suite(path: str | Path) -> list[Path] | None:
+    """The specs of a suite file (a TOML with only `suite = [paths]`, relative to
+    it), or None if `path` is an ordinary spec."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError):
+        return None  # load_spec reports it with the right message
+    if "suite" not in raw:
+        return None
+    entries = raw["suite"]
+    extra = sorted(set(raw) - {"suite", "description"})
+    if extra or not isinstance(entries, list) or not entries:
+        raise SpecError(
+            f"suite {str(path)!r} is invalid: expected only suite = [spec paths]"
+            + (f" (unknown key {extra[0]!r})" if extra else "")
+        )
+    specs = [path.parent / str(e) for e in entries]
+    for spec in specs:
+        if not spec.is_file():
+            raise SpecError(
+                f"suite {str(path)!r} names {str(spec)!r}, which does not exist: "
+                "expected a spec file"
+            )
+        load_spec(spec)  # every spec is checked before the first one runs
+    return specs
 
 
 def parse_spec(text: str, source: str = "<spec>") -> Spec:

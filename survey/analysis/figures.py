@@ -1,0 +1,172 @@
+"""Figures of survey results (matplotlib), with axes in the units people read:
+um for deflections and relief, deg for angles, Hz for frequencies.
+
+Every function returns the Figure; `save` writes a PNG.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")  # files, no screen: surveys run on servers and in CI
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from .optima import optimum  # noqa: E402
+
+__all__ = ["display", "plot_map", "plot_response", "plot_ste_vs_dynamic", "plot_sweep", "save"]
+
+# SI unit -> (display unit, factor)
+_DISPLAY = {
+    "m": ("um", 1e6),
+    "rad": ("deg", 180 / math.pi),
+    "Hz": ("Hz", 1.0),
+    "N/m": ("N/m", 1.0),
+    "kg": ("kg", 1.0),
+    "N m": ("N m", 1.0),
+    "s": ("s", 1.0),
+    "1": ("", 1.0),
+}
+
+
+def display(da: xr.DataArray) -> tuple[np.ndarray, str]:
+    """Values scaled to the display unit, and the label "long name [unit]"."""
+    unit, factor = _DISPLAY.get(da.attrs.get("units", "1"), (da.attrs.get("units", ""), 1.0))
+    name = da.attrs.get("long_name") or str(da.name)
+    label = f"{name} [{unit}]" if unit else name
+    return np.asarray(da.values, dtype=float) * factor, label
+
+
+def _short(label: str, width: int = 60) -> str:
+    return label if len(label) <= width else label[: width - 1] + "…"
+
+
+def _hue_label(da: xr.DataArray, value) -> str:
+    unit, factor = _DISPLAY.get(da.attrs.get("units", "1"), ("", 1.0))
+    number = float(value) * factor if np.issubdtype(np.asarray(value).dtype, np.number) else value
+    text = f"{number:g}" if isinstance(number, float) else str(number)
+    return f"{da.name} = {text} {unit}".rstrip()
+
+
+def plot_response(
+    da: xr.DataArray, x: str, hue: str | None = None, ax=None, mark_minimum: bool = True
+):
+    """Response against one axis, one line per value of `hue`; minima marked."""
+    fig, ax = _axes(ax)
+    lines = [da] if hue is None else [da.sel({hue: v}) for v in da[hue].values]
+    for line in lines:
+        line = line.compute().squeeze()
+        xs, xlabel = display(line[x])
+        ys, ylabel = display(line)
+        label = None if hue is None else _hue_label(da[hue], line[hue].values)
+        (artist,) = ax.plot(xs, ys, label=label)
+        if mark_minimum and np.isfinite(ys).any():
+            i = int(np.nanargmin(ys))
+            ax.plot(xs[i], ys[i], "o", color=artist.get_color(), ms=5)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(_short(ylabel))
+    if hue is not None:
+        ax.legend(fontsize="small")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_map(da: xr.DataArray, x: str, y: str, ax=None, levels: int = 20):
+    """Filled contours of `da` over (x, y) with its minimum marked."""
+    fig, ax = _axes(ax)
+    da = da.compute().transpose(y, x)
+    xs, xlabel = display(da[x])
+    ys, ylabel = display(da[y])
+    zs, zlabel = display(da)
+    contour = ax.contourf(xs, ys, zs, levels=levels, cmap="viridis")
+    fig.colorbar(contour, ax=ax, label=_short(zlabel, 45))
+    best = optimum(da, [x, y])
+    bx, _ = display(best[f"optimal_{x}"])
+    by, _ = display(best[f"optimal_{y}"])
+    ax.plot(bx, by, marker="*", color="red", ms=14, ls="none", label="minimum")
+    ax.legend(fontsize="small", loc="upper right")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    return fig
+
+
+def plot_sweep(
+    ds: xr.Dataset, variable: str = "sun_rotation_rms", hue: str | None = None, ax=None
+):
+    """Time-domain sweep (markers) and the perturbation solution along the same sweep
+    (dashed), against mesh frequency."""
+    fig, ax = _axes(ax)
+    x = "mesh_frequency"
+    da = ds[variable]
+    prediction = ds.get(f"perturbation_{variable}")
+    keys = [None] if hue is None else list(da[hue].values)
+    for key in keys:
+        line = da if key is None else da.sel({hue: key})
+        xs, xlabel = display(line[x])
+        ys, ylabel = display(line.compute())
+        label = "time domain" if key is None else _hue_label(da[hue], key)
+        (artist,) = ax.plot(xs, ys, ".-", ms=3, lw=0.8, label=label)
+        if prediction is not None:
+            p = prediction if key is None else prediction.sel({hue: key})
+            ps, _ = display(p.compute())
+            ax.plot(
+                xs,
+                ps,
+                "--",
+                color=artist.get_color(),
+                lw=1.2,
+                label=None if key is not None else "perturbation (Eq. 28)",
+            )
+    if prediction is not None and hue is not None:  # say once what the line styles mean
+        ax.plot([], [], ".-", color="gray", label="time domain")
+        ax.plot([], [], "--", color="gray", label="perturbation (Eq. 28)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(_short(ylabel))
+    ax.legend(fontsize="small")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_ste_vs_dynamic(static: xr.Dataset, dynamic: xr.DataArray, axis: str = "sun_tpm_amount"):
+    """STE RMS and static sun deflection (left axis) and a dynamic response (right
+    axis) against the same relief axis, each minimum marked."""
+    fig, left = _axes(None)
+    right = left.twinx()
+    for name, style in (("ste_rms", "-"), ("sun_static_rms", "-.")):
+        da = static[name].compute()
+        xs, xlabel = display(da[axis])
+        ys, _ = display(da)
+        (artist,) = left.plot(xs, ys, style, color="tab:blue", label=name.replace("_", " "))
+        i = int(np.nanargmin(ys))
+        left.plot(xs[i], ys[i], "o", color=artist.get_color())
+    da = dynamic.compute()
+    xs, _ = display(da[axis])
+    ys, dlabel = display(da)
+    right.plot(xs, ys, "--", color="tab:red", label=str(da.name).replace("_", " "))
+    i = int(np.nanargmin(ys))
+    right.plot(xs[i], ys[i], "o", color="tab:red")
+    left.set_xlabel(xlabel)
+    left.set_ylabel("static: RMS [um]", color="tab:blue")
+    right.set_ylabel(_short(dlabel, 45), color="tab:red")
+    handles = left.get_legend_handles_labels()
+    more = right.get_legend_handles_labels()
+    left.legend(handles[0] + more[0], handles[1] + more[1], fontsize="small")
+    left.grid(alpha=0.3)
+    return fig
+
+
+def save(fig, path) -> None:
+    """Write `fig` as a PNG and close it."""
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _axes(ax):
+    if ax is not None:
+        return ax.figure, ax
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    return fig, ax

@@ -1,0 +1,164 @@
+"""`survey report`: a folder of PNGs and a short markdown summary of a store."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from ..engine.sampling import SAMPLE
+from .figures import _DISPLAY, plot_map, plot_response, plot_sweep, save
+from .optima import optimum
+from .sensitivity import global_sensitivity
+
+__all__ = ["RELIEF_AXES", "open_store", "output_variables", "report"]
+
+RELIEF_AXES = ("sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start", "ring_tpm_start")
+_MAX_LINES = 8
+_MAX_ROWS = 24
+
+
+def open_store(path) -> xr.Dataset:
+    """The store as a Dataset (what `xarray.open_zarr` gives)."""
+    if not Path(path).exists():
+        raise FileNotFoundError(
+            f"STORE {str(path)!r} does not exist: expected a store written by `survey run`"
+        )
+    return xr.open_zarr(path)
+
+
+def output_variables(ds: xr.Dataset) -> list[str]:
+    """Result variables (not the status and block bookkeeping)."""
+    return [
+        n
+        for n, v in ds.data_vars.items()
+        if "block" not in v.dims and n != "point_status" and v.dtype.kind == "f"
+    ]
+
+
+def _fmt(value, units) -> str:
+    unit, factor = _DISPLAY.get(units, (units, 1.0))
+    if value is None or not np.isfinite(value):
+        return "NaN"
+    return f"{value * factor:.4g} {unit}".rstrip()
+
+
+def _axes(ds, variable):
+    """Numeric axes of a variable with at least 3 values (plot axes), and the small ones."""
+    da = ds[variable]
+    long = [d for d in da.dims if da.sizes[d] >= 3 and d not in (SAMPLE, "mode_index")]
+    small = [d for d in da.dims if d not in long and d != SAMPLE]
+    return long, small
+
+
+def _first(da, keep):
+    return da.isel({d: 0 for d in da.dims if d not in keep})
+
+
+def _figures(ds, out: Path) -> list[tuple[str, str]]:
+    made = []
+    method = ds.attrs.get("method")
+    for variable in output_variables(ds):
+        if variable.startswith("perturbation_"):
+            continue  # drawn with its time-domain twin
+        da = ds[variable]
+        long, small = _axes(ds, variable)
+        hue = next((d for d in small if da.sizes[d] <= _MAX_LINES), None)
+        if method == "timedomain" and "mesh_frequency" in da.dims:
+            others = [d for d in da.dims if d != "mesh_frequency"]
+            hue = next((d for d in others if da.sizes[d] <= _MAX_LINES), None)
+            keep = ["mesh_frequency"] + ([hue] if hue else [])
+            fig = plot_sweep(
+                _first(
+                    ds[[variable, f"perturbation_{variable}"]]
+                    if f"perturbation_{variable}" in ds
+                    else ds[[variable]],
+                    keep,
+                ),
+                variable,
+                hue,
+            )
+            what = f"{variable} against mesh frequency (time domain and perturbation)"
+        elif len(long) >= 2 and min(da.sizes[d] for d in long[:2]) >= 5:
+            x, y = long[:2]
+            fig = plot_map(_first(da, [x, y]), x, y)
+            what = f"map of {variable} over {x} and {y}, minimum starred"
+        elif long:
+            x = long[0]
+            fig = plot_response(_first(da, [x] + ([hue] if hue else [])), x, hue)
+            what = f"{variable} against {x}" + (f", one line per {hue}" if hue else "")
+        else:
+            continue
+        name = f"{variable}.png"
+        save(fig, out / name)
+        made.append((name, what))
+    return made
+
+
+def _optima_table(ds, variable) -> list[str]:
+    axes = [a for a in RELIEF_AXES if a in ds[variable].dims]
+    if not axes:
+        return []
+    best = optimum(ds[variable], axes)
+    rest = [d for d in best["value"].dims]
+    header = rest + [f"optimal {a}" for a in axes] + [f"minimum {variable}"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    combos = itertools.product(*(range(best.sizes[d]) for d in rest))
+    for combo in itertools.islice(combos, _MAX_ROWS):
+        row = best.isel(dict(zip(rest, combo, strict=True)))
+        cells = [_fmt(float(row[d]), ds[d].attrs.get("units", "1")) for d in rest]
+        cells += [_fmt(float(row[f"optimal_{a}"]), ds[a].attrs.get("units", "1")) for a in axes]
+        cells.append(_fmt(float(row["value"]), ds[variable].attrs.get("units", "1")))
+        lines.append("| " + " | ".join(cells) + " |")
+    return [f"Optimum of `{variable}` over {', '.join(axes)}:", "", *lines, ""]
+
+
+def _sensitivity_table(ds, variable) -> list[str]:
+    da = ds[variable]
+    if SAMPLE not in da.dims:
+        return []
+    selection = {d: 0 for d in da.dims if d != SAMPLE}
+    result = global_sensitivity(ds.isel(selection), variable)
+    keys = [k for k in result.data_vars]
+    lines = ["| parameter | " + " | ".join(keys) + " |", "|" + "---|" * (len(keys) + 1)]
+    for p in result.parameter.values:
+        values = " | ".join(f"{float(result[k].sel(parameter=p)):.3f}" for k in keys)
+        lines.append(f"| {p} | {values} |")
+    where = ", ".join(f"{d} = {ds[d].values[0]}" for d in selection) or "all"
+    return [
+        f"Global sensitivity ({result.attrs['method']}) of `{variable}` ({where}):",
+        "",
+        *lines,
+        "",
+    ]
+
+
+def report(store, out=None) -> Path:
+    """Write PNGs and summary.md for `store` into `out` (default: <store>.report beside it)."""
+    ds = open_store(store)
+    out = Path(out) if out is not None else Path(str(store).rstrip("/") + ".report")
+    out.mkdir(parents=True, exist_ok=True)
+    figures = _figures(ds, out)
+    status = ds["block_status"].values
+    failed_points = int(ds["block_failed_points"].values.sum())
+    runs = json.loads(ds.attrs.get("runs", "[]"))
+    lines = [
+        f"# {ds.attrs.get('spec_name')}: {ds.attrs.get('method')} survey",
+        "",
+        f"System `{ds.attrs.get('system')}`, {ds.attrs.get('stiffness_model')} mesh stiffness; "
+        f"{ds.attrs.get('n_points'):,} points in {status.size:,} blocks "
+        f"({int((status == 1).sum() + (status == 2).sum()):,} done); "
+        f"{failed_points:,} failed points; {len(runs)} run(s), package "
+        f"{ds.attrs.get('package_version')}.",
+        "",
+    ]
+    for variable in output_variables(ds):
+        if variable == "natural_frequency":
+            continue  # a property of the design, not a response to minimise
+        lines += _optima_table(ds, variable) + _sensitivity_table(ds, variable)
+    lines += ["## Figures", ""] + [f"- ![{what}]({name}) {what}" for name, what in figures]
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    return out
