@@ -1,0 +1,103 @@
+"""Every ready pipeline parses and runs end to end at a reduced size, and its report
+and figures are written; the paper suite names every study."""
+
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from survey.cli import main
+from survey.engine.spec import load_spec, load_suite
+
+PIPELINES = Path(__file__).parents[1] / "pipelines"
+SPECS = sorted(p for p in PIPELINES.glob("*.toml") if load_suite(p) is None)
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
+    return repr(value)
+
+
+def _reduced(path: Path) -> str:
+    """The spec with every axis cut to at most 3 values, short time-domain runs and a
+    small sampled design."""
+    raw = tomllib.loads(path.read_text())
+    for name, axis in raw.get("grid", {}).items():
+        if isinstance(axis, dict):
+            axis["num"] = min(axis["num"], 3)
+        elif len(axis) > 3:
+            raw["grid"][name] = [axis[0], axis[len(axis) // 2], axis[-1]]
+    parameters = raw.setdefault("parameters", {})
+    if raw["method"] == "timedomain":
+        parameters.update(cycles=20, record_cycles=5)
+    if "sample" in raw:
+        raw["sample"]["n"] = 4
+    lines = [f"{k} = {_toml(v)}" for k, v in raw.items() if not isinstance(v, dict)]
+    for table in ("parameters", "grid", "sample"):
+        if table not in raw:
+            continue
+        lines.append(f"[{table}]")
+        lines += [f"{k} = {_toml(v)}" for k, v in raw[table].items() if not isinstance(v, dict)
+                  or table != "sample"]
+        if table == "sample":
+            lines.append("[sample.bounds]")
+            lines += [f"{k} = {_toml(v)}" for k, v in raw["sample"]["bounds"].items()]
+    return "\n".join(lines) + "\n"
+
+
+def test_paper_suite_runs_every_study():
+    suite = {p.name for p in load_suite(PIPELINES / "paper.toml")}
+    studies = {p.name for p in SPECS if p.name != "quickstart.toml"}
+    assert suite == studies
+
+
+@pytest.mark.parametrize("path", SPECS, ids=[p.stem for p in SPECS])
+def test_pipeline_runs_reduced_and_reports(path, tmp_path, monkeypatch):
+    full = load_spec(path)
+    assert full.size >= 50, "a pipeline should be a real study"
+    spec = tmp_path / path.name
+    spec.write_text(_reduced(path))
+    monkeypatch.chdir(tmp_path)
+    store = tmp_path / f"{path.stem}.zarr"
+    code = main(["run", str(spec), "--store", str(store), "--scheduler", "synchronous",
+                 "--no-progress"])
+    assert code == 0
+    ds = xr.open_zarr(store)
+    assert int(ds.point_status.min()) == 1  # every point computed
+    outputs = [v for v in ds.data_vars if v.endswith(("_peak", "_rms")) and
+               not v.startswith("perturbation_")]
+    assert outputs and all(np.isfinite(ds[v].values).all() for v in outputs)
+    assert main(["report", str(store)]) == 0
+    out = Path(str(store) + ".report")
+    assert (out / "summary.md").read_text().startswith(f"# {full.name}")
+    if "sample" not in ds.dims:
+        assert list(out.glob("*.png"))
+
+
+def test_plot_and_compare_commands(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    stores = {}
+    for name in ("fig14_static", "fig14_dynamic"):
+        spec = tmp_path / f"{name}.toml"
+        spec.write_text(_reduced(PIPELINES / f"{name}.toml").replace("num = 3", "num = 5"))
+        stores[name] = tmp_path / f"{name}.zarr"
+        assert main(["run", str(spec), "--store", str(stores[name]), "--scheduler",
+                     "synchronous", "--no-progress"]) == 0
+    png = tmp_path / "peak.png"
+    assert main(["plot", str(stores["fig14_dynamic"]), "sun_rotation_peak", "--out",
+                 str(png)]) == 0
+    assert png.stat().st_size > 1000
+    assert main(["compare", str(stores["fig14_static"]), str(stores["fig14_dynamic"])]) == 0
+    assert Path(str(stores["fig14_dynamic"]) + ".ste_vs_dynamic.png").exists()
+    assert main(["plot", str(stores["fig14_dynamic"]), "no_such_variable"]) == 2
+    assert main(["plot", str(tmp_path / "missing.zarr"), "ste_rms"]) == 2
