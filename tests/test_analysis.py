@@ -22,13 +22,23 @@ def _bowl():
     s = np.deg2rad(np.linspace(28, 35, 71))
     k = np.array([0.0, 1.0, 2.0])
     best = (70 + 5 * k) * UM
-    f = ((a[:, None, None] - best[None, None, :]) / UM) ** 2 + (s[None, :, None] - 0.55) ** 2 \
+    f = (
+        ((a[:, None, None] - best[None, None, :]) / UM) ** 2
+        + (s[None, :, None] - 0.55) ** 2
         + k[None, None, :]
-    coords = {"sun_tpm_amount": ("sun_tpm_amount", a, {"units": "m", "long_name": "amount"}),
-              "sun_tpm_start": ("sun_tpm_start", s, {"units": "rad", "long_name": "start"}),
-              "mode": ("mode", k, {"units": "1"})}
-    return xr.DataArray(f, dims=list(coords), coords=coords, name="sun_rotation_peak",
-                        attrs={"units": "m", "long_name": "peak"})
+    )
+    coords = {
+        "sun_tpm_amount": ("sun_tpm_amount", a, {"units": "m", "long_name": "amount"}),
+        "sun_tpm_start": ("sun_tpm_start", s, {"units": "rad", "long_name": "start"}),
+        "mode": ("mode", k, {"units": "1"}),
+    }
+    return xr.DataArray(
+        f,
+        dims=list(coords),
+        coords=coords,
+        name="sun_rotation_peak",
+        attrs={"units": "m", "long_name": "peak"},
+    )
 
 
 def test_optimum_finds_known_minimum_and_keeps_other_axes():
@@ -40,7 +50,8 @@ def test_optimum_finds_known_minimum_and_keeps_other_axes():
     np.testing.assert_allclose(best["optimal_sun_tpm_start"], nearest)
     assert best["optimal_sun_tpm_amount"].attrs["units"] == "m"
     worst = optimum(da, "sun_tpm_amount", kind="max")
-    assert float(worst["optimal_sun_tpm_amount"].isel(sun_tpm_start=0, mode=2)) == 0.0  # 80 um away
+    # mode 2: the bowl's bottom is at 80 um, so 0 um is the farthest point
+    assert float(worst["optimal_sun_tpm_amount"].isel(sun_tpm_start=0, mode=2)) == 0.0
 
 
 def test_optimum_ignores_nan_and_reports_all_nan():
@@ -57,8 +68,9 @@ def test_optimum_ignores_nan_and_reports_all_nan():
 def test_elasticities_of_a_power_law_are_exact():
     x = np.linspace(10, 100, 19) * UM
     y = np.linspace(1, 3, 5)
-    da = xr.DataArray(2.0 * x[:, None] ** 1.5 * y[None, :] ** -0.5, dims=("a", "b"),
-                      coords={"a": x, "b": y})
+    da = xr.DataArray(
+        2.0 * x[:, None] ** 1.5 * y[None, :] ** -0.5, dims=("a", "b"), coords={"a": x, "b": y}
+    )
     result = elasticities(da, {"a": 50 * UM, "b": 2.0})
     assert float(result["elasticity_a"]) == pytest.approx(1.5, rel=1e-12)
     assert float(result["elasticity_b"]) == pytest.approx(-0.5, rel=1e-12)
@@ -70,13 +82,25 @@ def test_sobol_indices_of_ishigami_match_published_values():
     0; ST = 0.5576, 0.4424, 0.2437. Tolerance 0.03: Saltelli estimator at N = 4096."""
     bounds = {name: (-math.pi, math.pi) for name in ("x1", "x2", "x3")}
     rows = draw_sample("sobol", 4096, 1, bounds)
-    y = (np.sin(rows["x1"]) + 7 * np.sin(rows["x2"]) ** 2
-         + 0.1 * rows["x3"] ** 4 * np.sin(rows["x1"]))
-    ds = xr.Dataset({"f": (SAMPLE, y)}, coords={SAMPLE: np.arange(y.size),
-                                               **{k: (SAMPLE, v) for k, v in rows.items()}},
-                    attrs={"sampling": json.dumps({"method": "sobol", "n": 4096, "seed": 1,
-                                                   "bounds": {k: list(v) for k, v in
-                                                              bounds.items()}})})
+    y = (
+        np.sin(rows["x1"])
+        + 7 * np.sin(rows["x2"]) ** 2
+        + 0.1 * rows["x3"] ** 4 * np.sin(rows["x1"])
+    )
+    ds = xr.Dataset(
+        {"f": (SAMPLE, y)},
+        coords={SAMPLE: np.arange(y.size), **{k: (SAMPLE, v) for k, v in rows.items()}},
+        attrs={
+            "sampling": json.dumps(
+                {
+                    "method": "sobol",
+                    "n": 4096,
+                    "seed": 1,
+                    "bounds": {k: list(v) for k, v in bounds.items()},
+                }
+            )
+        },
+    )
     result = global_sensitivity(ds, "f")
     np.testing.assert_allclose(result["S1"], [0.3139, 0.4424, 0.0], atol=0.03)
     np.testing.assert_allclose(result["ST"], [0.5576, 0.4424, 0.2437], atol=0.03)
@@ -86,10 +110,20 @@ def test_morris_ranks_inputs_of_a_linear_function():
     bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0)}
     rows = draw_sample("morris", 40, 3, bounds)
     y = 5 * rows["a"] + 1 * rows["b"] + 0 * rows["c"]
-    ds = xr.Dataset({"f": (SAMPLE, y)}, coords={**{k: (SAMPLE, v) for k, v in rows.items()}},
-                    attrs={"sampling": json.dumps({"method": "morris", "n": 40, "seed": 3,
-                                                   "bounds": {k: list(v) for k, v in
-                                                              bounds.items()}})})
+    ds = xr.Dataset(
+        {"f": (SAMPLE, y)},
+        coords={**{k: (SAMPLE, v) for k, v in rows.items()}},
+        attrs={
+            "sampling": json.dumps(
+                {
+                    "method": "morris",
+                    "n": 40,
+                    "seed": 3,
+                    "bounds": {k: list(v) for k, v in bounds.items()},
+                }
+            )
+        },
+    )
     mu_star = global_sensitivity(ds, "f")["mu_star"].values
     np.testing.assert_allclose(mu_star, [5.0, 1.0, 0.0], atol=1e-9)  # exact for linear f
 
@@ -97,10 +131,14 @@ def test_morris_ranks_inputs_of_a_linear_function():
 def test_ste_vs_dynamic_reports_each_criterion():
     a = np.linspace(0, 100, 101) * UM
     coords = {"sun_tpm_amount": ("sun_tpm_amount", a, {"units": "m"})}
-    static = xr.Dataset({"ste_rms": ("sun_tpm_amount", (a - 12 * UM) ** 2),
-                         "sun_static_rms": ("sun_tpm_amount", (a - 22 * UM) ** 2)}, coords)
-    dynamic = xr.Dataset({"sun_rotation_peak": ("sun_tpm_amount", np.abs(a - 72 * UM))},
-                         coords)
+    static = xr.Dataset(
+        {
+            "ste_rms": ("sun_tpm_amount", (a - 12 * UM) ** 2),
+            "sun_static_rms": ("sun_tpm_amount", (a - 22 * UM) ** 2),
+        },
+        coords,
+    )
+    dynamic = xr.Dataset({"sun_rotation_peak": ("sun_tpm_amount", np.abs(a - 72 * UM))}, coords)
     table = ste_vs_dynamic(static, dynamic)
     np.testing.assert_allclose(table["optimal_sun_tpm_amount"], [12e-6, 22e-6, 72e-6])
     assert list(table.criterion.values) == ["ste_rms", "sun_static_rms", "sun_rotation_peak"]
@@ -128,14 +166,25 @@ def test_plot_map_marks_the_optimum():
 
 def test_plot_sweep_draws_both_solutions():
     f = np.linspace(2200, 1500, 36)
-    coords = {"mesh_frequency": ("mesh_frequency", f, {"units": "Hz",
-                                                       "long_name": "mesh frequency"}),
-              "sun_tpm_amount": ("sun_tpm_amount", [0.0, 25.4e-6], {"units": "m"})}
-    ds = xr.Dataset({"sun_rotation_rms": (("sun_tpm_amount", "mesh_frequency"),
-                                          np.ones((2, 36)) * 1e-5, {"units": "m"}),
-                     "perturbation_sun_rotation_rms": (("sun_tpm_amount", "mesh_frequency"),
-                                                       np.ones((2, 36)) * 2e-5,
-                                                       {"units": "m"})}, coords)
+    coords = {
+        "mesh_frequency": ("mesh_frequency", f, {"units": "Hz", "long_name": "mesh frequency"}),
+        "sun_tpm_amount": ("sun_tpm_amount", [0.0, 25.4e-6], {"units": "m"}),
+    }
+    ds = xr.Dataset(
+        {
+            "sun_rotation_rms": (
+                ("sun_tpm_amount", "mesh_frequency"),
+                np.ones((2, 36)) * 1e-5,
+                {"units": "m"},
+            ),
+            "perturbation_sun_rotation_rms": (
+                ("sun_tpm_amount", "mesh_frequency"),
+                np.ones((2, 36)) * 2e-5,
+                {"units": "m"},
+            ),
+        },
+        coords,
+    )
     ax = plot_sweep(ds, "sun_rotation_rms", hue="sun_tpm_amount").axes[0]
     assert ax.get_xlabel() == "mesh frequency [Hz]"
     dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--" and len(ln.get_xdata())]
@@ -146,11 +195,20 @@ def test_plot_sweep_draws_both_solutions():
 def test_plot_ste_vs_dynamic_twin_axes():
     a = np.linspace(0, 100, 51) * UM
     coords = {"sun_tpm_amount": ("sun_tpm_amount", a, {"units": "m", "long_name": "amount"})}
-    static = xr.Dataset({"ste_rms": ("sun_tpm_amount", (a + 1e-6) * 0.1, {"units": "m"}),
-                         "sun_static_rms": ("sun_tpm_amount", (a + 2e-6) * 0.2, {"units": "m"})},
-                        coords)
-    dynamic = xr.DataArray(np.abs(a - 70e-6), dims="sun_tpm_amount", coords=coords,
-                           name="sun_rotation_peak", attrs={"units": "m", "long_name": "peak"})
+    static = xr.Dataset(
+        {
+            "ste_rms": ("sun_tpm_amount", (a + 1e-6) * 0.1, {"units": "m"}),
+            "sun_static_rms": ("sun_tpm_amount", (a + 2e-6) * 0.2, {"units": "m"}),
+        },
+        coords,
+    )
+    dynamic = xr.DataArray(
+        np.abs(a - 70e-6),
+        dims="sun_tpm_amount",
+        coords=coords,
+        name="sun_rotation_peak",
+        attrs={"units": "m", "long_name": "peak"},
+    )
     fig = plot_ste_vs_dynamic(static, dynamic)
     left, right = fig.axes
     assert left.get_xlabel() == "amount [um]" and right.get_ylabel() == "peak [um]"

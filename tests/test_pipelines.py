@@ -47,8 +47,11 @@ def _reduced(path: Path) -> str:
         if table not in raw:
             continue
         lines.append(f"[{table}]")
-        lines += [f"{k} = {_toml(v)}" for k, v in raw[table].items() if not isinstance(v, dict)
-                  or table != "sample"]
+        lines += [
+            f"{k} = {_toml(v)}"
+            for k, v in raw[table].items()
+            if not isinstance(v, dict) or table != "sample"
+        ]
         if table == "sample":
             lines.append("[sample.bounds]")
             lines += [f"{k} = {_toml(v)}" for k, v in raw["sample"]["bounds"].items()]
@@ -69,13 +72,17 @@ def test_pipeline_runs_reduced_and_reports(path, tmp_path, monkeypatch):
     spec.write_text(_reduced(path))
     monkeypatch.chdir(tmp_path)
     store = tmp_path / f"{path.stem}.zarr"
-    code = main(["run", str(spec), "--store", str(store), "--scheduler", "synchronous",
-                 "--no-progress"])
+    code = main(
+        ["run", str(spec), "--store", str(store), "--scheduler", "synchronous", "--no-progress"]
+    )
     assert code == 0
     ds = xr.open_zarr(store)
     assert int(ds.point_status.min()) == 1  # every point computed
-    outputs = [v for v in ds.data_vars if v.endswith(("_peak", "_rms")) and
-               not v.startswith("perturbation_")]
+    outputs = [
+        v
+        for v in ds.data_vars
+        if v.endswith(("_peak", "_rms")) and not v.startswith("perturbation_")
+    ]
     assert outputs and all(np.isfinite(ds[v].values).all() for v in outputs)
     assert main(["report", str(store)]) == 0
     out = Path(str(store) + ".report")
@@ -91,11 +98,24 @@ def test_plot_and_compare_commands(tmp_path, monkeypatch):
         spec = tmp_path / f"{name}.toml"
         spec.write_text(_reduced(PIPELINES / f"{name}.toml").replace("num = 3", "num = 5"))
         stores[name] = tmp_path / f"{name}.zarr"
-        assert main(["run", str(spec), "--store", str(stores[name]), "--scheduler",
-                     "synchronous", "--no-progress"]) == 0
+        assert (
+            main(
+                [
+                    "run",
+                    str(spec),
+                    "--store",
+                    str(stores[name]),
+                    "--scheduler",
+                    "synchronous",
+                    "--no-progress",
+                ]
+            )
+            == 0
+        )
     png = tmp_path / "peak.png"
-    assert main(["plot", str(stores["fig14_dynamic"]), "sun_rotation_peak", "--out",
-                 str(png)]) == 0
+    assert (
+        main(["plot", str(stores["fig14_dynamic"]), "sun_rotation_peak", "--out", str(png)]) == 0
+    )
     assert png.stat().st_size > 1000
     assert main(["compare", str(stores["fig14_static"]), str(stores["fig14_dynamic"])]) == 0
     assert Path(str(stores["fig14_dynamic"]) + ".ste_vs_dynamic.png").exists()
