@@ -71,6 +71,7 @@ def plot_response(
     ax.set_ylabel(_short(ylabel))
     if hue is not None:
         ax.legend(fontsize="small")
+    ax.set_xlabel(_short(xlabel, 70))
     ax.grid(alpha=0.3)
     return fig
 

@@ -46,55 +46,72 @@ def _fmt(value, units) -> str:
     return f"{value * factor:.4g} {unit}".rstrip()
 
 
-def _axes(ds, variable):
-    """Numeric axes of a variable with at least 3 values (plot axes), and the small ones."""
-    da = ds[variable]
-    long = [d for d in da.dims if da.sizes[d] >= 3 and d not in (SAMPLE, "mode_index")]
-    small = [d for d in da.dims if d not in long and d != SAMPLE]
-    return long, small
-
-
 def _first(da, keep):
+    """`da` at the first value of every axis not in `keep`."""
     return da.isel({d: 0 for d in da.dims if d not in keep})
+
+
+def _plot_axes(da):
+    """(x, hue, split, map_axes): the longest axis along x, the next short axis as
+    lines, one more short axis as separate figures; a map for two long axes."""
+    numeric = sorted(
+        (d for d in da.dims if d not in (SAMPLE, "mode_index") and da.sizes[d] > 1),
+        key=lambda d: -da.sizes[d],
+    )
+    if len(numeric) >= 2 and da.sizes[numeric[1]] >= 10:
+        return None, None, None, numeric[:2]
+    x = numeric[0] if numeric else None
+    short = [d for d in numeric[1:] if da.sizes[d] <= _MAX_LINES]
+    hue = short[0] if short else None
+    split = next((d for d in short[1:] if da.sizes[d] <= 4), None)
+    return x, hue, split, None
 
 
 def _figures(ds, out: Path) -> list[tuple[str, str]]:
     made = []
     method = ds.attrs.get("method")
     for variable in output_variables(ds):
-        if variable.startswith("perturbation_"):
-            continue  # drawn with its time-domain twin
+        if variable.startswith("perturbation_") or (
+            variable == "natural_frequency" and method != "modes"
+        ):
+            continue  # drawn with its time-domain twin / a property, not a response
         da = ds[variable]
-        long, small = _axes(ds, variable)
-        hue = next((d for d in small if da.sizes[d] <= _MAX_LINES), None)
         if method == "timedomain" and "mesh_frequency" in da.dims:
             others = [d for d in da.dims if d != "mesh_frequency"]
             hue = next((d for d in others if da.sizes[d] <= _MAX_LINES), None)
             keep = ["mesh_frequency"] + ([hue] if hue else [])
-            fig = plot_sweep(
-                _first(
-                    ds[[variable, f"perturbation_{variable}"]]
-                    if f"perturbation_{variable}" in ds
-                    else ds[[variable]],
-                    keep,
-                ),
-                variable,
-                hue,
+            twin = f"perturbation_{variable}"
+            subset = ds[[variable, twin]] if twin in ds else ds[[variable]]
+            fig = plot_sweep(_first(subset, keep), variable, hue)
+            save(fig, out / f"{variable}.png")
+            made.append(
+                (
+                    f"{variable}.png",
+                    f"{variable} against mesh frequency (time domain and perturbation)",
+                )
             )
-            what = f"{variable} against mesh frequency (time domain and perturbation)"
-        elif len(long) >= 2 and min(da.sizes[d] for d in long[:2]) >= 5:
-            x, y = long[:2]
-            fig = plot_map(_first(da, [x, y]), x, y)
-            what = f"map of {variable} over {x} and {y}, minimum starred"
-        elif long:
-            x = long[0]
-            fig = plot_response(_first(da, [x] + ([hue] if hue else [])), x, hue)
-            what = f"{variable} against {x}" + (f", one line per {hue}" if hue else "")
-        else:
             continue
-        name = f"{variable}.png"
-        save(fig, out / name)
-        made.append((name, what))
+        x, hue, split, map_axes = _plot_axes(da)
+        if map_axes:
+            fig = plot_map(_first(da, map_axes), *map_axes)
+            save(fig, out / f"{variable}.png")
+            made.append(
+                (
+                    f"{variable}.png",
+                    f"map of {variable} over {' and '.join(map_axes)}, minimum starred",
+                )
+            )
+            continue
+        if x is None:
+            continue
+        for i in range(da.sizes[split]) if split else [None]:
+            part = da if split is None else da.isel({split: i})
+            fig = plot_response(_first(part, [x] + ([hue] if hue else [])), x, hue)
+            suffix = "" if split is None else f"_{split}{part[split].values}"
+            name = f"{variable}{suffix}.png"
+            save(fig, out / name)
+            what = f"{variable} against {x}" + (f", one line per {hue}" if hue else "")
+            made.append((name, what + (f" ({split} = {part[split].values})" if split else "")))
     return made
 
 
