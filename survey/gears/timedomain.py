@@ -88,6 +88,14 @@ def _contact_state(x, phase, bmat, kb, hb):
 
 
 @numba.njit(cache=True)
+def _stage(x, v, slope_x, slope_v, dt, out_x, out_v):
+    """One Runge-Kutta stage state: (x + dt slope_x, v + dt slope_v)."""
+    for k in range(x.shape[0]):
+        out_x[k] = x[k] + dt * slope_x[k]
+        out_v[k] = v[k] + dt * slope_v[k]
+
+
+@numba.njit(cache=True)
 def _rk4_cycles(
     x,
     v,
@@ -117,39 +125,24 @@ def _rk4_cycles(
     n = x.shape[0]
     samples = 2 * steps
     g = np.empty(bmat.shape[0])
-    a1 = np.empty(n)
-    a2 = np.empty(n)
-    a3 = np.empty(n)
-    a4 = np.empty(n)
-    xt = np.empty(n)
-    vt = np.empty(n)
-    v2 = np.empty(n)
-    v3 = np.empty(n)
+    a1, a2, a3, a4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    x2, x3, x4 = np.empty(n), np.empty(n), np.empty(n)
+    v2, v3, v4 = np.empty(n), np.empty(n), np.empty(n)
     row = 0
     for cycle in range(cycles):
         for s in range(steps):
-            p0 = 2 * s
+            p0 = 2 * s  # phase samples of the step's start, middle and end
             p1 = p0 + 1
             p2 = (p0 + 2) % samples
             _acceleration(x, v, p0, minv, cmat, kmat, force, bmat, kb, hb, g, a1)
+            _stage(x, v, v, a1, 0.5 * h, x2, v2)
+            _acceleration(x2, v2, p1, minv, cmat, kmat, force, bmat, kb, hb, g, a2)
+            _stage(x, v, v2, a2, 0.5 * h, x3, v3)
+            _acceleration(x3, v3, p1, minv, cmat, kmat, force, bmat, kb, hb, g, a3)
+            _stage(x, v, v3, a3, h, x4, v4)
+            _acceleration(x4, v4, p2, minv, cmat, kmat, force, bmat, kb, hb, g, a4)
             for k in range(n):
-                xt[k] = x[k] + 0.5 * h * v[k]
-                vt[k] = v[k] + 0.5 * h * a1[k]
-            for k in range(n):
-                v2[k] = vt[k]
-            _acceleration(xt, vt, p1, minv, cmat, kmat, force, bmat, kb, hb, g, a2)
-            for k in range(n):
-                xt[k] = x[k] + 0.5 * h * v2[k]
-                vt[k] = v[k] + 0.5 * h * a2[k]
-            for k in range(n):
-                v3[k] = vt[k]
-            _acceleration(xt, vt, p1, minv, cmat, kmat, force, bmat, kb, hb, g, a3)
-            for k in range(n):
-                xt[k] = x[k] + h * v3[k]
-                vt[k] = v[k] + h * a3[k]
-            _acceleration(xt, vt, p2, minv, cmat, kmat, force, bmat, kb, hb, g, a4)
-            for k in range(n):
-                x[k] += h / 6.0 * (v[k] + 2.0 * v2[k] + 2.0 * v3[k] + vt[k])
+                x[k] += h / 6.0 * (v[k] + 2.0 * v2[k] + 2.0 * v3[k] + v4[k])
                 v[k] += h / 6.0 * (a1[k] + 2.0 * a2[k] + 2.0 * a3[k] + a4[k])
             for k in range(n):
                 if not (abs(x[k]) < BLOW_UP):
