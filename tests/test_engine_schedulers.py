@@ -21,6 +21,7 @@ import xarray as xr
 
 from survey.cli import main
 from survey.engine.schedulers import jobqueue_cluster
+from survey.engine.store import read_block_status
 
 distributed = pytest.importorskip("distributed")
 
@@ -381,3 +382,62 @@ def test_slurm_without_cluster_config_is_bad_input(batch_system, tmp_path, monke
     assert code == 2
     assert "cores" in capsys.readouterr().err
     assert not stored
+
+
+# --------------------------------------------------------------------------------------
+# a worker lost mid-task costs only that block (runs last: it restarts a worker)
+
+LOST_SPEC = TCP_SPEC.replace("num = 600", "num = 2400").replace('"remote"', '"lost"')
+
+
+def test_worker_killed_mid_task_costs_only_that_block(dask_cluster, tmp_path):
+    spec = tmp_path / "lost.toml"
+    spec.write_text(LOST_SPEC)
+    store = tmp_path / "lost.zarr"
+    run = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "survey.cli",
+            "run",
+            str(spec),
+            "--store",
+            str(store),
+            "--scheduler",
+            dask_cluster,
+            "--no-progress",
+        ],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    killed = None
+    with distributed.Client(dask_cluster, timeout=30) as client:
+        deadline = time.monotonic() + 90
+        while killed is None and time.monotonic() < deadline and run.poll() is None:
+            busy = [w for w, tasks in client.processing().items() if tasks]
+            done = (
+                store.exists()
+                and (store / "block_status").exists()
+                and int((read_block_status(store)[0] > 0).sum()) > 0
+            )
+            if busy and done:
+                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                os.kill(pid, signal.SIGKILL)  # the nanny restarts it; its task is retried
+                killed = busy[0]
+            time.sleep(0.05)
+        stdout, stderr = run.communicate(timeout=180)
+        client.wait_for_workers(2, timeout=60)
+    assert killed is not None, "the run ended before a worker could be killed"
+    assert run.returncode == 0, stderr
+    status, attrs = read_block_status(store)
+    assert np.all(status == 1)
+    assert blocks_computed(stderr) == status.size  # every block once, none lost
+    reference = tmp_path / "reference.zarr"
+    proc = run_cli(
+        ["run", spec, "--store", reference, "--scheduler", "synchronous", "--no-progress"],
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert_same_results(store, reference)
