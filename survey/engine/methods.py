@@ -105,6 +105,7 @@ class Method:
     sequential_axes: frozenset = frozenset()  # vectorised and never split (a sweep)
     group_cost = 1e-3  # one GearSystem: modes and set-up [s]
     point_cost = 1e-7  # one point of the vectorised axes [s]
+    invalid = "point(s) failed"  # what compute_group's "_invalid" mask means
 
     def is_vector(self, spec, axis: str) -> bool:
         """Whether `axis` is vectorised; the sample axis is when every sampled name is."""
@@ -187,7 +188,8 @@ class Method:
                 target[...] = np.broadcast_to(value, sub_shape + target.shape[len(sub_shape) :])
             if np.any(bad):
                 status[index] = np.where(bad, POINT_FAILED, status[index])
-                messages.append(f"{int(bad.sum())} point(s) with an invalid relief shape")
+                where = ", ".join(f"{k}={v!r}" for k, v in fixed.items())
+                messages.append(f"{where + ': ' if where else ''}{int(bad.sum())} {self.invalid}")
         return result_block
 
     def compute_group(self, spec, system, method_values: dict, arrays: dict) -> dict:
@@ -249,6 +251,7 @@ class PerturbationMethod(Method):
             "planet_translation_peak", "m", "peak planet translational deflection at resonance"
         ),
     )
+    invalid = "point(s) with an invalid relief shape (relief length outside (0, contact_ratio/2])"
     vector_axes = frozenset(
         {"sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start", "ring_tpm_start", "damping_ratio"}
     )
@@ -322,6 +325,10 @@ class TimeDomainMethod(Method):
             "fraction of the recorded time with any tooth pair out of contact "
             "(includes separation designed in by relief)",
         ),
+    )
+    invalid = (
+        "point(s) where the integration diverged (NaN; the next frequency restarts "
+        "from the static equilibrium)"
     )
     vector_axes = frozenset({"mesh_frequency"})
     sequential_axes = vector_axes
