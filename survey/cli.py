@@ -287,6 +287,10 @@ def _run(spec, args) -> int:
         f"{summary.seconds:.1f} s; store {summary.store}",
         file=sys.stderr,
     )
+    print(
+        f"next: survey report {summary.store}   (or xarray.open_zarr({str(summary.store)!r}))",
+        file=sys.stderr,
+    )
     return EXIT_OK if summary.ok else EXIT_FAILED
 
 
