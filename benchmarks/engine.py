@@ -33,7 +33,7 @@ from survey.engine.methods import METHODS  # noqa: E402
 from survey.engine.spec import parse_spec  # noqa: E402
 from survey.gears import PerturbationSolution  # noqa: E402
 
-REPEATS = 2  # engine runs: best of REPEATS (timeit's rule)
+REPEATS = 3  # engine runs: best of REPEATS (timeit's rule)
 
 OVERHEAD_SPEC = """
 name = "bench-overhead"
@@ -101,6 +101,46 @@ ring_planet_stiffness = { start = 3e8, stop = 8e8, num = 10000 }
 # helpers
 
 
+def _busy_seconds():
+    """CPU seconds the whole machine has been busy, and this process tree's share
+    (itself and every waited-for descendant: the survey runs and their workers)."""
+    import psutil
+
+    machine = psutil.cpu_times()
+    own = os.times()
+    busy = sum(machine) - machine.idle - getattr(machine, "iowait", 0.0)
+    return busy, own.user + own.system + own.children_user + own.children_system
+
+
+class OtherLoad:
+    """CPU seconds used by other processes (not this benchmark) while a part ran."""
+
+    def __enter__(self):
+        self.start = _busy_seconds()
+        self.clock = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        busy, own = _busy_seconds()
+        self.wall = time.perf_counter() - self.clock
+        self.seconds = max(0.0, (busy - self.start[0]) - (own - self.start[1]))
+
+    def __str__(self):
+        share = self.seconds / (self.wall * (os.cpu_count() or 1))
+        return f"{self.seconds:.0f} CPU s of other processes in {self.wall:.0f} s ({share:.0%})"
+
+
+def wait_for_quiet(limit=600.0, threshold=20.0):
+    """Wait (up to `limit` s) until the machine is below `threshold` % CPU for 3 s."""
+    import psutil
+
+    start = time.perf_counter()
+    while True:
+        percent = psutil.cpu_percent(interval=3.0)
+        if percent < threshold or time.perf_counter() - start > limit:
+            return percent, time.perf_counter() - start
+
+
 def block_values(spec, layout, block):
     return {a: v[s] for (a, v), s in zip(spec.grid.items(), layout.region(block), strict=True)}
 
@@ -159,6 +199,46 @@ def kernel_seconds(spec, layout, repeats=3):
     return best
 
 
+def compute_seconds(spec, method, layout, repeats=3):
+    """Method.compute (the kernel plus the engine's wrapping) over every block, warm,
+    in this process: best total of `repeats`."""
+    best = math.inf
+    for _ in range(repeats):
+        total = 0.0
+        for block in range(layout.n_blocks):
+            values = block_values(spec, layout, block)
+            start = time.perf_counter()
+            method.compute(spec, values)
+            total += time.perf_counter() - start
+        best = min(best, total)
+    return best
+
+
+def spec_seconds(repeats=3):
+    """parse_spec of the overhead spec, and of that its _check_system (best of `repeats`)."""
+    from survey.engine import spec as spec_module
+
+    parse = check = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        spec = parse_spec(OVERHEAD_SPEC)
+        parse = min(parse, time.perf_counter() - start)
+        start = time.perf_counter()
+        spec_module._check_system(spec)
+        check = min(check, time.perf_counter() - start)
+    return parse, check
+
+
+def import_seconds(repeats=3):
+    """Wall time of a fresh interpreter importing the CLI (best of `repeats`)."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import survey.cli"], check=True)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def write_seconds(spec, method, layout, tmp):
     """Seconds of write_block for one block, into a template made by create_store."""
     from survey.engine.store import BLOCK_DONE, create_store, write_block
@@ -210,13 +290,14 @@ def codec_table(spec, layout, result, tmp):
             for name, values in arrays.items()
         }
         best = math.inf
-        blocks = range(min(3, layout.n_blocks))
+        blocks = range(layout.n_blocks)
         for block in blocks:
             start = time.perf_counter()
             for name, values in arrays.items():
                 targets[name][layout.region(block)] = values
             best = min(best, time.perf_counter() - start)
-        size = sum(f.stat().st_size for f in path.rglob("c/*") if f.is_file()) / len(blocks)
+        chunks = [f for name in arrays for f in (path / name / "c").rglob("*") if f.is_file()]
+        size = sum(f.stat().st_size for f in chunks) / len(blocks)
         rows.append((label, best, size / 1e6))
         shutil.rmtree(path)
     return rows
@@ -228,12 +309,15 @@ def overhead(tmp):
     layout = plan_blocks(spec, method)
     assert spec.size >= 10_000_000, spec.size
     kernel = kernel_seconds(spec, layout)
+    compute = compute_seconds(spec, method, layout)
     write, result = write_seconds(spec, method, layout, tmp)
     codecs = codec_table(spec, layout, result, tmp)
     engine = {w: best_run(OVERHEAD_SPEC, w) for w in (1, 2)}
     tiny = {w: best_run(TINY_SPEC, w) for w in (1, 2)}
-    tiny_sync = best_run(TINY_SPEC, 1, "synchronous")
-    return spec, layout, kernel, write, codecs, engine, tiny, tiny_sync
+    tiny["synchronous"] = best_run(TINY_SPEC, 1, "synchronous")
+    tiny["import"] = import_seconds()
+    tiny["parse"], tiny["check"] = spec_seconds()
+    return spec, layout, kernel, compute, write, codecs, engine, tiny
 
 
 # ---------------------------------------------------------------------------
@@ -243,7 +327,7 @@ def overhead(tmp):
 def scaling():
     survey_run(timedomain_spec(1, frequencies=2, cycles=2, record=1), 1)  # warm numba cache
     loads = {}
-    for designs, repeats in ((8, REPEATS), (24, 1)):
+    for designs, repeats in ((8, 2), (24, 1)):
         text = timedomain_spec(designs)
         spec = parse_spec(text)
         layout = plan_blocks(spec, METHODS[spec.method])
@@ -274,13 +358,19 @@ def _rss():
     return psutil.Process().memory_info().rss
 
 
-def hold_tasks(n, text, chunks):
+def hold_tasks(n, text, chunks, cancel=True):
     """In this (fresh) process: a LocalCluster of 1 worker, n tasks shaped like the
-    engine's (store, spec text, chunks, block); memory before/after, then cancel."""
+    engine's (store, spec text, chunks, block); memory before/after, then cancel
+    (timed until the scheduler holds none) or, if not `cancel`, just close."""
     import gc
 
+    import dask.config
     from distributed import Client, Event, LocalCluster
 
+    # Cancelling tens of thousands of tasks keeps the scheduler's event loop busy for
+    # tens of seconds; polling it must not time out meanwhile.
+    dask.config.set({"distributed.comm.timeouts.connect": "600s"})
+    dask.config.set({"distributed.comm.timeouts.tcp": "600s"})
     with (
         LocalCluster(
             n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
@@ -298,10 +388,11 @@ def hold_tasks(n, text, chunks):
         submit = time.perf_counter() - start
         after = client.run_on_scheduler(_rss)
         start = time.perf_counter()
-        client.cancel(futures)
-        while client.run_on_scheduler(_scheduler_tasks) > 0:
-            time.sleep(0.05)
-        cancel = time.perf_counter() - start
+        if cancel:
+            client.cancel(futures)
+            while client.run_on_scheduler(_scheduler_tasks) > 0:
+                time.sleep(0.5)
+        cancel = time.perf_counter() - start if cancel else None
         Event("bench-engine-go").set()
     return {
         "same_process": same_process,
@@ -322,15 +413,18 @@ def big_graphs():
     counts = sorted({layout.n_blocks for _, _, layout in rows} | {MAX_BLOCKS})
     text = next(iter(BIG_SPECS.values()))
     chunks = rows[0][2].chunks
-    for n in counts:
+    runs = [(n, text, True) for n in counts] + [(MAX_BLOCKS, OVERHEAD_SPEC, False)]
+    for n, spec_text, cancel in runs:
         out = subprocess.run(
             [sys.executable, __file__, "--hold-tasks", str(n)],
-            input=json.dumps({"text": text, "chunks": chunks}),
+            input=json.dumps({"text": spec_text, "chunks": chunks, "cancel": cancel}),
             capture_output=True,
             text=True,
-            check=True,
+            check=False,
         )
-        measured[n] = json.loads(out.stdout.strip().splitlines()[-1])
+        if out.returncode != 0:
+            sys.exit(f"--hold-tasks {n} failed:\n{out.stderr[-3000:]}")
+        measured[n, len(spec_text)] = json.loads(out.stdout.strip().splitlines()[-1])
     return rows, measured
 
 
@@ -338,33 +432,41 @@ def big_graphs():
 
 
 def main():
+    quiet, waited = wait_for_quiet()
     clock = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        spec, layout, kernel, write, codecs, engine, tiny, tiny_sync = overhead(tmp)
-    loads = scaling()
-    rows, measured = big_graphs()
+    with tempfile.TemporaryDirectory() as tmp, OtherLoad() as load1:
+        spec, layout, kernel, compute, write, codecs, engine, tiny = overhead(tmp)
+    with OtherLoad() as load2:
+        loads = scaling()
+    with OtherLoad() as load3:
+        rows, measured = big_graphs()
     total = time.perf_counter() - clock
 
     n, blocks = spec.size, layout.n_blocks
     # Engine worker time: compute inside tasks (block_seconds) + writes, summed over workers.
     e1, e2 = engine[1], engine[2]
-    wrap = e2["block_seconds"] - kernel
-    breakdown = [
+    parts = [  # (label, seconds with 1 worker, with 2 workers); the first part is fixed
         (
             "fixed start-up and shut-down (1-block survey, same command)",
             tiny[1]["wall"],
             tiny[2]["wall"],
         ),
-        (
-            "  of which interpreter, imports, spec, store (1-block survey, synchronous)",
-            tiny_sync["wall"],
-            tiny_sync["wall"],
-        ),
         ("kernel (bare, one process) / workers", kernel, kernel / 2),
         (
-            "compute inside tasks beyond the kernel (sum block_seconds - kernel) / workers",
-            e1["block_seconds"] - kernel,
-            wrap / 2,
+            "Method.compute beyond the kernel, warm in one process / workers",
+            compute - kernel,
+            (compute - kernel) / 2,
+        ),
+        (
+            "first-call warm-up in the workers (sum block_seconds - warm compute) / workers",
+            e1["block_seconds"] - compute,
+            (e2["block_seconds"] - compute) / 2,
+        ),
+        (
+            "spec parse + check, in the CLI and in each worker before its first block "
+            "(outside block_seconds)",
+            2 * tiny["parse"],
+            2 * tiny["parse"],
         ),
         (
             "zarr writes (write_block per block x blocks) / workers",
@@ -372,17 +474,39 @@ def main():
             write * blocks / 2,
         ),
     ]
-    accounted = {w: sum(r[w] for r in breakdown if not r[0].startswith("  ")) for w in (1, 2)}
-    rest = {w: engine[w]["wall"] - accounted[w] for w in (1, 2)}
-    table1 = (
-        "\n".join(f"| {label} | {one:.2f} | {two:.2f} |" for label, one, two in breakdown)
-        + f"\n| rest (scheduling, imbalance, first-call warm-up) | {rest[1]:.2f} | {rest[2]:.2f} |"
+    # parts[k][1] is the 1-worker time, parts[k][2] the 2-worker time.
+    rest = {w: engine[w]["wall"] - sum(p[w] for p in parts) for w in (1, 2)}
+    sub = [
+        ("  of which a fresh interpreter importing survey.cli", tiny["import"]),
+        (
+            "  of which the same 1-block survey without a cluster (synchronous)",
+            tiny["synchronous"]["wall"],
+        ),
+    ]
+    table1 = "\n".join(
+        [f"| {parts[0][0]} | {parts[0][1]:.2f} | {parts[0][2]:.2f} |"]
+        + [f"| {label} | {t:.2f} | {t:.2f} |" for label, t in sub]
+        + [f"| {label} | {one:.2f} | {two:.2f} |" for label, one, two in parts[1:]]
+        + [
+            f"| rest (scheduling, result handling, imbalance; start-up jitter is about 0.3 s) | {rest[1]:.2f} | {rest[2]:.2f} |"
+        ]
     )
     codec_rows = "\n".join(
         f"| {label} | {s:.3f} | {s * blocks / 2:.2f} | {n / blocks / s:.3g} | {mb:.1f} |"
         for label, s, mb in codecs
     )
     marginal = {w: engine[w]["wall"] - tiny[w]["wall"] for w in (1, 2)}
+    lz4 = next(t for label, t, _ in codecs if label.startswith("blosc lz4"))
+    default = codecs[0][1]
+    asymptote = (compute + write * blocks) / 2 / kernel
+    asymptote_lz4 = (compute + (write - default + lz4) * blocks) / 2 / kernel
+    verdict = "Met." if e2["wall"] <= 1.1 * kernel else "Missed by far at this size"
+    if e2["wall"] > 1.1 * kernel:
+        verdict += (
+            ", and not reachable at any size as the engine stands."
+            if asymptote > 1.1
+            else ", though a large enough survey would meet it."
+        )
 
     scaling_rows = []
     for designs, (tspec, tlayout, runs) in loads.items():
@@ -395,23 +519,40 @@ def main():
             f"{r1['block_seconds']:.1f} / {r2['block_seconds']:.1f} |"
         )
     table2 = "\n".join(scaling_rows)
+    walls = [r[1]["wall"] / r[2]["wall"] for _, _, r in loads.values()]
+    scaling_verdict = (
+        f"{'met' if min(walls) >= 1.8 else 'missed'} on wall time ("
+        + " and ".join(f"{w:.2f}x" for w in walls)
+        + ")"
+    )
+    net_speedups = " and ".join(
+        f"{(r[1]['wall'] - tiny[1]['wall']) / (r[2]['wall'] - tiny[2]['wall']):.2f}x"
+        for _, _, r in loads.values()
+    )
 
     big_rows = "\n".join(
         f"| {label} | {bspec.size:.0e} | {' x '.join(map(str, bl.chunks))} | {bl.n_blocks:,} |"
         for label, bspec, bl in rows
     )
     same = all(m["same_process"] for m in measured.values())
+    short = measured[MAX_BLOCKS, len(next(iter(BIG_SPECS.values())))]
+    per_task = (short["after"] - short["before"]) / MAX_BLOCKS / 1e3
     mem_rows = "\n".join(
-        f"| {k:,}{' (MAX_BLOCKS)' if k == MAX_BLOCKS else ''} | {m['before'] / 1e6:.0f} | "
-        f"{m['after'] / 1e6:.0f} | {(m['after'] - m['before']) / 1e6:.1f} | "
-        f"{(m['after'] - m['before']) / k / 1e3:.1f} | {m['submit']:.2f} | {m['cancel']:.1f} |"
-        for k, m in sorted(measured.items())
+        f"| {k:,}{' (MAX_BLOCKS)' if k == MAX_BLOCKS else ''} | {chars:,} | "
+        f"{m['before'] / 1e6:.0f} | {m['after'] / 1e6:.0f} | "
+        f"{(m['after'] - m['before']) / 1e6:.1f} | {(m['after'] - m['before']) / k / 1e3:.1f} | "
+        f"{m['submit']:.2f} | "
+        + ("not timed" if m["cancel"] is None else f"{m['cancel']:.1f}")
+        + " |"
+        for (k, chars), m in sorted(measured.items())
     )
 
     body = f"""
-Whole benchmark: {total / 60:.1f} min. `survey run` in a fresh process and store each
-time, wall time of the command (best of {REPEATS}); local Dask cluster, single-threaded
-worker processes; OMP_NUM_THREADS=1.
+Whole benchmark: {total / 60:.1f} min, started once the machine was at {quiet:.0f} % CPU
+(waited {waited:.0f} s); other load during parts 1, 2, 3: {load1}; {load2}; {load3}.
+`survey run` in a fresh process and store each time, wall time of the command (best of
+{REPEATS} unless noted); local Dask cluster, single-threaded worker processes;
+OMP_NUM_THREADS=1.
 
 **1. Engine overhead.** Perturbation, system 1, mode 1: sun_tpm_start 1000 (28-35 deg) x
 sun_tpm_amount 10000 = {n:.0e} points in {blocks} blocks of {" x ".join(map(str, layout.chunks))}.
@@ -433,14 +574,19 @@ Where the wall time goes [s] (per-worker shares divide by the worker count):
 |---|---|---|
 {table1}
 
-The goal (engine adds under 10 %) is missed by far: the kernel needs only {kernel:.2f} s for
-{n:.0e} points, while the fixed start-up of a local cluster alone is {tiny[2]["wall"]:.1f} s.
-Even without start-up, each block costs {write:.3f} s to write ({n / blocks / write:.3g}
-points/s: 4 float64 outputs + int8 status = 33 B per point, compressed by the store's codec
-{e2["codec"]}) against {kernel / blocks:.3f} s of kernel, so writing alone is
-{write * blocks / kernel:.1f}x the kernel. At 3e7 points/s the kernel produces about 1 GB/s
-of output; 10 % overhead would need a survey of well over 1e9 points and a writer faster than
-the kernel.
+Goal: the engine adds under 10 % to the kernel. {verdict} The fixed start-up ({tiny[2]["wall"]:.1f} s with 2 workers,
+{tiny["synchronous"]["wall"]:.1f} s of it without any cluster) is {tiny[2]["wall"] / kernel:.0f}x the
+kernel's whole {kernel:.2f} s. Per point, a block's write ({write:.3f} s: 4 float64 outputs +
+int8 status = 33 B per point, store codec {e2["codec"]}) costs {write * blocks / kernel:.1f}x
+its kernel time ({kernel / blocks:.3f} s), and Method.compute around the kernel (allocating
+the outputs, copying them in, the NaN check) another {(compute - kernel) / kernel:.1f}x. So even
+a survey large enough to hide start-up would take about
+(compute + writes) / workers = {asymptote:.1f}x the single-process kernel on 2 workers
+({asymptote_lz4:.1f}x with the lz4 codec below): at {n / kernel:.2g} points/s the kernel
+produces {33 * n / kernel / 1e9:.1f} GB/s of output, faster than zarr can encode and write it.
+Parsing the spec takes {tiny["parse"]:.2f} s ({tiny["check"]:.2f} s of it _check_system, one
+GearSystem.replace per grid value: {sum(spec.shape):,} here), once in the CLI and again in
+every worker (run_block re-parses the spec text), so it grows with the axis lengths.
 
 Write cost of one block (the same arrays and chunks, scratch zarr 3 arrays, one thread):
 
@@ -457,6 +603,9 @@ survey first, so no compilation is timed). "Net" subtracts the fixed start-up of
 |---|---|---|---|---|---|
 {table2}
 
+Goal >= 1.8x: {scaling_verdict}. The wall time includes the fixed start-up, which does not
+scale; net of it, two workers run the blocks {net_speedups} faster than one.
+
 **3. 1e8-point specs**: plan_blocks (goal < 1e5 tasks; MAX_BLOCKS = {MAX_BLOCKS:,}):
 
 | spec | points | block shape | blocks (tasks) |
@@ -468,9 +617,14 @@ trivial tasks shaped like the engine's (store path, spec text, chunks, block), a
 RSS of the scheduler, which {"runs in the client process with --scheduler local" if same else "is its own process"}
 (so it includes the client's futures); then cancel (time until the scheduler holds none).
 
-| tasks | RSS before [MB] | RSS after [MB] | added [MB] | per task [kB] | submit [s] | cancel [s] |
-|---|---|---|---|---|---|---|
+| tasks | spec text [chars] | RSS before [MB] | RSS after [MB] | added [MB] | per task [kB] | submit [s] | cancel [s] |
+|---|---|---|---|---|---|---|---|
 {mem_rows}
+
+About {per_task:.0f} kB per task, so even the MAX_BLOCKS cap costs about
+{per_task * MAX_BLOCKS / 1e3:.0f} MB; every task carries the spec text, but it is shared, not
+copied per task (the part-1 spec, {len(OVERHEAD_SPEC):,} characters, costs the same). Cancelling a large graph is slow (the last column): not
+on the engine's path, which releases each future as it completes.
 """
     write_section("Engine (issue 3)", body)
 
@@ -478,6 +632,7 @@ RSS of the scheduler, which {"runs in the client process with --scheduler local"
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--hold-tasks"]:
         args = json.loads(sys.stdin.read())
-        print(json.dumps(hold_tasks(int(sys.argv[2]), args["text"], tuple(args["chunks"]))))
+        n, chunks = int(sys.argv[2]), tuple(args["chunks"])
+        print(json.dumps(hold_tasks(n, args["text"], chunks, args["cancel"])))
     else:
         main()
