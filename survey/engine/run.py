@@ -84,7 +84,7 @@ def prepare(spec_path, store=None, scheduler="local", workers=None, overwrite=Fa
 
 @functools.lru_cache(maxsize=8)
 def _spec(text: str) -> Spec:
-    return parse_spec(text)
+    return parse_spec(text, check_values=False)  # checked by `survey run` already
 
 
 def run_block(task) -> tuple[int, int, int, str]:

@@ -142,8 +142,12 @@ def load_suite(path: str | Path) -> list[Path] | None:
     return specs
 
 
-def parse_spec(text: str, source: str = "<spec>") -> Spec:
-    """Check a spec's TOML text and normalise it (see SPEC section 2)."""
+def parse_spec(text: str, source: str = "<spec>", check_values: bool = True) -> Spec:
+    """Check a spec's TOML text and normalise it (see SPEC section 2).
+
+    check_values=False skips building a system for every grid value: for workers
+    re-reading a spec that `survey run` has already checked.
+    """
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -189,7 +193,8 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
         sample=sample,
         sampling=sampling,
     )
-    _check_system(spec)
+    if check_values:
+        _check_system(spec)
     return spec
 
 

@@ -22,6 +22,7 @@ import dask.array as da
 import numpy as np
 import xarray as xr
 import zarr
+from zarr.codecs import BloscCodec
 
 from .. import __version__
 from ..gears import PARAMETERS
@@ -44,6 +45,7 @@ __all__ = [
 ]
 
 BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED = 0, 1, 2, 3
+COMPRESSOR = BloscCodec(cname="lz4", clevel=5, shuffle="shuffle")
 BLOCK_MEANINGS = "pending done done_with_failed_points failed"
 FINISHED = (BLOCK_DONE, BLOCK_PARTIAL)  # not computed again on resume
 _DEPENDENCIES = ("numpy", "scipy", "dask", "distributed", "xarray", "zarr")
@@ -176,8 +178,12 @@ def create_store(path, spec, method, layout: BlockLayout) -> None:
     if path.exists():
         shutil.rmtree(path)
     with _quiet():
-        _template(spec, method, layout).to_zarr(
-            path, mode="w", compute=False, zarr_format=3, consolidated=False
+        template = _template(spec, method, layout)
+        # Blosc lz4 with byte shuffle: 1.6x faster to write than zarr's default zstd and
+        # 28 % smaller on these float64 fields (benchmarks/RESULTS.md, Engine).
+        encoding = {name: {"compressors": [COMPRESSOR]} for name in template.data_vars}
+        template.to_zarr(
+            path, mode="w", compute=False, zarr_format=3, consolidated=False, encoding=encoding
         )
         group = zarr.open_group(path, mode="r+")
         extra = method.extra_coords(spec)
