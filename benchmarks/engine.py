@@ -166,7 +166,7 @@ def survey_run(text, workers, scheduler="local"):
         "run_seconds": run["seconds"],
         "block_seconds": float(block_seconds.sum()),
         "block_max": float(block_seconds.max()),
-        "codec": str(codec),
+        "codec": ", ".join(_codec_name(c) for c in codec),
     }
 
 
@@ -214,19 +214,25 @@ def compute_seconds(spec, method, layout, repeats=3):
     return best
 
 
-def spec_seconds(repeats=3):
-    """parse_spec of the overhead spec, and of that its _check_system (best of `repeats`)."""
-    from survey.engine import spec as spec_module
+def _codec_name(codec) -> str:
+    """Short description of a zarr codec, e.g. 'BloscCodec(lz4, clevel 5, shuffle)'."""
+    if hasattr(codec, "cname"):
+        return f"BloscCodec({codec.cname.value}, clevel {codec.clevel}, {codec.shuffle.value})"
+    return type(codec).__name__
 
-    parse = check = math.inf
+
+def spec_seconds(repeats=3):
+    """parse_spec of the overhead spec as the CLI does it (with the per-value check) and
+    as a worker does it (without), best of `repeats`."""
+    parse = unchecked = math.inf
     for _ in range(repeats):
         start = time.perf_counter()
-        spec = parse_spec(OVERHEAD_SPEC)
+        parse_spec(OVERHEAD_SPEC)
         parse = min(parse, time.perf_counter() - start)
         start = time.perf_counter()
-        spec_module._check_system(spec)
-        check = min(check, time.perf_counter() - start)
-    return parse, check
+        parse_spec(OVERHEAD_SPEC, check_values=False)
+        unchecked = min(unchecked, time.perf_counter() - start)
+    return parse, unchecked
 
 
 def import_seconds(repeats=3):
@@ -264,9 +270,12 @@ def codec_table(spec, layout, result, tmp):
 
     numcodecs.blosc.use_threads = False  # as on a worker: one thread
     codecs = [
-        ("zstd level 0 = zstd default 3 (zarr 3 default, the store's now)", "auto"),
+        ("zstd level 0 = zstd default 3 (zarr 3's default)", "auto"),
         ("zstd level 1", ZstdCodec(level=1)),
-        ("blosc lz4 clevel 5, byte shuffle", BloscCodec(cname="lz4", clevel=5, shuffle="shuffle")),
+        (
+            "blosc lz4 clevel 5, byte shuffle (the store's codec)",
+            BloscCodec(cname="lz4", clevel=5, shuffle="shuffle"),
+        ),
         (
             "blosc zstd clevel 1, byte shuffle",
             BloscCodec(cname="zstd", clevel=1, shuffle="shuffle"),
@@ -316,7 +325,7 @@ def overhead(tmp):
     tiny = {w: best_run(TINY_SPEC, w) for w in (1, 2)}
     tiny["synchronous"] = best_run(TINY_SPEC, 1, "synchronous")
     tiny["import"] = import_seconds()
-    tiny["parse"], tiny["check"] = spec_seconds()
+    tiny["parse"], tiny["unchecked"] = spec_seconds()
     return spec, layout, kernel, compute, write, codecs, engine, tiny
 
 
@@ -463,10 +472,10 @@ def main():
             (e2["block_seconds"] - compute) / 2,
         ),
         (
-            "spec parse + check, in the CLI and in each worker before its first block "
-            "(outside block_seconds)",
-            2 * tiny["parse"],
-            2 * tiny["parse"],
+            "spec parse: checked in the CLI, unchecked in each worker before its first "
+            "block (outside block_seconds)",
+            tiny["parse"] + tiny["unchecked"],
+            tiny["parse"] + tiny["unchecked"],
         ),
         (
             "zarr writes (write_block per block x blocks) / workers",
@@ -499,7 +508,7 @@ def main():
     lz4 = next(t for label, t, _ in codecs if label.startswith("blosc lz4"))
     default = codecs[0][1]
     asymptote = (compute + write * blocks) / 2 / kernel
-    asymptote_lz4 = (compute + (write - default + lz4) * blocks) / 2 / kernel
+    asymptote_zstd = (compute + (write - lz4 + default) * blocks) / 2 / kernel
     verdict = "Met." if e2["wall"] <= 1.1 * kernel else "Missed by far at this size"
     if e2["wall"] > 1.1 * kernel:
         verdict += (
@@ -582,11 +591,11 @@ its kernel time ({kernel / blocks:.3f} s), and Method.compute around the kernel 
 the outputs, copying them in, the NaN check) another {(compute - kernel) / kernel:.1f}x. So even
 a survey large enough to hide start-up would take about
 (compute + writes) / workers = {asymptote:.1f}x the single-process kernel on 2 workers
-({asymptote_lz4:.1f}x with the lz4 codec below): at {n / kernel:.2g} points/s the kernel
+(the store writes blosc lz4; with zarr's default zstd it would be {asymptote_zstd:.1f}x): at {n / kernel:.2g} points/s the kernel
 produces {33 * n / kernel / 1e9:.1f} GB/s of output, faster than zarr can encode and write it.
-Parsing the spec takes {tiny["parse"]:.2f} s ({tiny["check"]:.2f} s of it _check_system, one
-GearSystem.replace per grid value: {sum(spec.shape):,} here), once in the CLI and again in
-every worker (run_block re-parses the spec text), so it grows with the axis lengths.
+Parsing the spec takes {tiny["parse"]:.2f} s in the CLI (one GearSystem.replace per grid
+value: {sum(spec.shape):,} here) and {tiny["unchecked"]:.2f} s in each worker, which re-reads
+the text without the per-value check.
 
 Write cost of one block (the same arrays and chunks, scratch zarr 3 arrays, one thread):
 
