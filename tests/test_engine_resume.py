@@ -6,7 +6,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -16,13 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from engine_helpers import OUTPUTS, assert_same_store, cli, summary
 
 from survey.cli import main
 from survey.engine.run import prepare
 from survey.engine.spec import parse_spec
 from survey.engine.store import read_block_status
-
-SUMMARY = re.compile(r"([\d,]+) blocks computed, ([\d,]+) resumed")
 
 # 20 blocks of ~0.2-0.3 s each: sun_planet_stiffness is a per-system (group) axis,
 # the relief start and amount are vectorised inside each group.
@@ -68,69 +66,16 @@ sun_tip_roll_angle = ["41 deg", "43 deg"]
 sun_tpm_amount = [0.0, 20e-6, 40e-6]
 """
 
-OUTPUTS = (
-    "natural_frequency",
-    "sun_rotation_peak",
-    "planet_rotation_peak",
-    "planet_translation_peak",
-)
-
 
 def write(path: Path, text: str) -> Path:
     path.write_text(text)
     return path
 
 
-def cli(args, cwd, timeout=120) -> subprocess.CompletedProcess:
-    """`python -m survey.cli ARGS` as a real process."""
-    return subprocess.run(
-        [sys.executable, "-m", "survey.cli", *map(str, args)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
-
-
 def run_here(spec, store, *extra) -> int:
     """`survey run SPEC --store STORE --scheduler synchronous` in this process."""
     argv = ["run", str(spec), "--store", str(store), "--scheduler", "synchronous"]
     return main([*argv, "--no-progress", *extra])
-
-
-def summary(stderr: str) -> tuple[int, int]:
-    """(computed, resumed) from the CLI's last summary line."""
-    found = SUMMARY.findall(stderr)
-    assert found, f"no summary line in stderr:\n{stderr}"
-    computed, resumed = found[-1]
-    return int(computed.replace(",", "")), int(resumed.replace(",", ""))
-
-
-def values_equal(a: np.ndarray, b: np.ndarray) -> bool:
-    if a.shape != b.shape or a.dtype != b.dtype:
-        return False
-    if a.dtype.kind in "fc":
-        return np.array_equal(a, b, equal_nan=True)
-    return np.array_equal(a, b)
-
-
-def assert_same_store(path_a: Path, path_b: Path, skip=("block_seconds",)) -> None:
-    """Every data variable (except timings) and coordinate equal bit for bit."""
-    with xr.open_zarr(path_a) as a, xr.open_zarr(path_b) as b:
-        assert set(a.data_vars) == set(b.data_vars)
-        assert set(a.coords) == set(b.coords)
-        assert dict(a.sizes) == dict(b.sizes)
-        for name in a.coords:
-            assert values_equal(a[name].values, b[name].values), f"coordinate {name} differs"
-            assert a[name].attrs == b[name].attrs, f"coordinate {name} attrs differ"
-        for name in a.data_vars:
-            if name in skip:
-                continue
-            assert a[name].dims == b[name].dims, name
-            assert values_equal(a[name].values, b[name].values), f"variable {name} differs"
-            assert a[name].attrs == b[name].attrs, f"variable {name} attrs differ"
-        assert a.attrs["spec_hash"] == b.attrs["spec_hash"]
 
 
 def fingerprint(root: Path) -> dict:

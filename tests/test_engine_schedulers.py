@@ -18,14 +18,13 @@ import dask.config
 import numpy as np
 import pytest
 import xarray as xr
+from engine_helpers import assert_complete, assert_same_store, cli, summary
 
 from survey.cli import main
 from survey.engine.schedulers import jobqueue_cluster
 from survey.engine.store import read_block_status
 
 distributed = pytest.importorskip("distributed")
-
-SUMMARY = re.compile(r"([\d,]+) blocks computed, ([\d,]+) resumed")
 
 # 4 blocks of ~0.25 s (sun_planet_stiffness is a per-system axis).
 TCP_SPEC = """\
@@ -38,13 +37,6 @@ sun_planet_stiffness = { start = 4e8, stop = 8e8, num = 600 }
 sun_tpm_start = ["30 deg", "34 deg"]
 sun_tpm_amount = [0.0, 20e-6, 40e-6]
 """
-
-OUTPUTS = (
-    "natural_frequency",
-    "sun_rotation_peak",
-    "planet_rotation_peak",
-    "planet_translation_peak",
-)
 
 
 def free_port() -> int:
@@ -145,41 +137,8 @@ def spec_calls(address: str, reset: bool) -> int:
         return sum(client.run(calls).values())
 
 
-def blocks_computed(stderr: str) -> int:
-    found = SUMMARY.findall(stderr)
-    assert found, stderr
-    return int(found[-1][0].replace(",", ""))
-
-
-def assert_same_results(path_a, path_b) -> None:
-    with xr.open_zarr(path_a) as a, xr.open_zarr(path_b) as b:
-        assert set(a.data_vars) == set(b.data_vars)
-        for name in a.coords:
-            np.testing.assert_array_equal(a[name].values, b[name].values)
-        for name in a.data_vars:
-            if name == "block_seconds":
-                continue
-            x, y = a[name].values, b[name].values
-            assert x.dtype == y.dtype, name
-            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
-        assert np.all(a["block_status"].values == 1)
-        for name in OUTPUTS:
-            assert np.all(np.isfinite(a[name].values)), name
-
-
 # --------------------------------------------------------------------------------------
 # 2. a running dask scheduler with two workers
-
-
-def run_cli(args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "survey.cli", *map(str, args)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
 
 
 def test_tcp_scheduler_matches_synchronous(dask_cluster, tmp_path):
@@ -188,32 +147,31 @@ def test_tcp_scheduler_matches_synchronous(dask_cluster, tmp_path):
     spec_calls(dask_cluster, reset=True)
 
     remote = tmp_path / "remote.zarr"  # absolute: the workers run elsewhere
-    proc = run_cli(
+    proc = cli(
         ["run", spec, "--store", remote, "--scheduler", dask_cluster, "--no-progress"],
         cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr
     assert f"Dask scheduler at {dask_cluster}" in proc.stderr
-    n_blocks = blocks_computed(proc.stderr)
+    n_blocks = summary(proc.stderr)[0]
     assert n_blocks >= 3
     # Every block ran on the cluster's workers, not in the client.
     assert spec_calls(dask_cluster, reset=True) == n_blocks
 
     local = tmp_path / "synchronous.zarr"
-    proc = run_cli(
+    proc = cli(
         ["run", spec, "--store", local, "--scheduler", "synchronous", "--no-progress"],
         cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr
-    assert blocks_computed(proc.stderr) == n_blocks
-    assert_same_results(remote, local)
+    assert summary(proc.stderr)[0] == n_blocks
+    assert_same_store(remote, local)
+    assert_complete(remote)
 
 
 def test_tcp_scheduler_with_default_relative_store(dask_cluster, tmp_path):
     (tmp_path / "remote.toml").write_text(TCP_SPEC)
-    proc = run_cli(
-        ["run", "remote.toml", "--scheduler", dask_cluster, "--no-progress"], cwd=tmp_path
-    )
+    proc = cli(["run", "remote.toml", "--scheduler", dask_cluster, "--no-progress"], cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "0 lost" in proc.stderr
     with xr.open_zarr(tmp_path / "store" / "remote.zarr") as ds:
@@ -433,11 +391,12 @@ def test_worker_killed_mid_task_costs_only_that_block(dask_cluster, tmp_path):
     assert run.returncode == 0, stderr
     status, attrs = read_block_status(store)
     assert np.all(status == 1)
-    assert blocks_computed(stderr) == status.size  # every block once, none lost
+    assert summary(stderr)[0] == status.size  # every block once, none lost
     reference = tmp_path / "reference.zarr"
-    proc = run_cli(
+    proc = cli(
         ["run", spec, "--store", reference, "--scheduler", "synchronous", "--no-progress"],
         cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr
-    assert_same_results(store, reference)
+    assert_same_store(store, reference)
+    assert_complete(store)

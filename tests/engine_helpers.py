@@ -1,0 +1,74 @@
+"""Helpers shared by the engine tests: run the CLI, read its summary, compare stores."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+SUMMARY = re.compile(r"([\d,]+) blocks computed, ([\d,]+) resumed")
+
+OUTPUTS = (
+    "natural_frequency",
+    "sun_rotation_peak",
+    "planet_rotation_peak",
+    "planet_translation_peak",
+)
+
+
+def cli(args, cwd, timeout=120) -> subprocess.CompletedProcess:
+    """`python -m survey.cli ARGS` as a real process."""
+    return subprocess.run(
+        [sys.executable, "-m", "survey.cli", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
+def summary(stderr: str) -> tuple[int, int]:
+    """(computed, resumed) from the CLI's last summary line."""
+    found = SUMMARY.findall(stderr)
+    assert found, f"no summary line in stderr:\n{stderr}"
+    computed, resumed = found[-1]
+    return int(computed.replace(",", "")), int(resumed.replace(",", ""))
+
+
+def values_equal(a: np.ndarray, b: np.ndarray) -> bool:
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    if a.dtype.kind in "fc":
+        return np.array_equal(a, b, equal_nan=True)
+    return np.array_equal(a, b)
+
+
+def assert_same_store(path_a: Path, path_b: Path, skip=("block_seconds",)) -> None:
+    """Every data variable (except timings) and coordinate equal bit for bit."""
+    with xr.open_zarr(path_a) as a, xr.open_zarr(path_b) as b:
+        assert set(a.data_vars) == set(b.data_vars)
+        assert set(a.coords) == set(b.coords)
+        assert dict(a.sizes) == dict(b.sizes)
+        for name in a.coords:
+            assert values_equal(a[name].values, b[name].values), f"coordinate {name} differs"
+            assert a[name].attrs == b[name].attrs, f"coordinate {name} attrs differ"
+        for name in a.data_vars:
+            if name in skip:
+                continue
+            assert a[name].dims == b[name].dims, name
+            assert values_equal(a[name].values, b[name].values), f"variable {name} differs"
+            assert a[name].attrs == b[name].attrs, f"variable {name} attrs differ"
+        assert a.attrs["spec_hash"] == b.attrs["spec_hash"]
+
+
+def assert_complete(path: Path) -> None:
+    """Every block done and every perturbation output finite."""
+    with xr.open_zarr(path) as ds:
+        assert np.all(ds["block_status"].values == 1)
+        for name in OUTPUTS:
+            assert np.all(np.isfinite(ds[name].values)), name
