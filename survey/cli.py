@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .engine.run import run_survey
+from .engine.run import prepare, run_survey
 from .engine.spec import SpecError, load_suite
 from .engine.store import BLOCK_MEANINGS, StoreMismatch, read_block_status
 
@@ -108,7 +108,14 @@ def _plot(args) -> int:
                 file=sys.stderr,
             )
             return EXIT_BAD_INPUT
-        selection[axis] = float(value)
+        try:
+            selection[axis] = float(value)
+        except ValueError:
+            print(
+                f"survey: error: --sel {item!r} is invalid: expected a number (SI) after '='",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
     da = ds[args.variable].sel(selection, method="nearest") if selection else ds[args.variable]
     for name in (args.x, args.y, args.hue):
         if name is not None and name not in da.dims:
@@ -118,7 +125,14 @@ def _plot(args) -> int:
                 file=sys.stderr,
             )
             return EXIT_BAD_INPUT
-    x = args.x or next(d for d in da.dims if da.sizes[d] > 1)
+    x = args.x or next((d for d in da.dims if da.sizes[d] > 1), None)
+    if x is None:
+        print(
+            f"survey: error: {args.variable!r} has no axis with more than one value: "
+            "expected a survey with a grid axis to plot against",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     keep = [d for d in (x, args.y, args.hue) if d]
     da = da.isel({d: 0 for d in da.dims if d not in keep})
     if (
@@ -255,6 +269,12 @@ def main(argv=None) -> int:
                 "store/<name>.zarr): expected no --store",
                 file=sys.stderr,
             )
+            return EXIT_BAD_INPUT
+        try:  # every spec and store is checked before the first one runs
+            for path in suite:
+                prepare(path, None, args.scheduler, args.workers, args.overwrite)
+        except (SpecError, StoreMismatch) as err:
+            print(f"survey: error: {err}", file=sys.stderr)
             return EXIT_BAD_INPUT
         codes = [_run(path, args) for path in suite]
         return max(codes)

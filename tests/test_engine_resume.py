@@ -505,3 +505,77 @@ def test_status_of_finished_store_and_missing_path(tmp_path, monkeypatch, capsys
     capsys.readouterr()
     assert main(["status", str(not_a_store)]) == 2
     assert str(not_a_store) in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------
+# resume follows the store's own block layout, whatever the cost model says today
+
+
+def test_resume_uses_the_stored_block_layout(tmp_path, monkeypatch):
+    import zarr
+
+    from survey.engine.methods import METHODS
+
+    spec = write(tmp_path / "small.toml", SMALL_SPEC)
+    reference, store = tmp_path / "reference.zarr", tmp_path / "store.zarr"
+    assert run_here(spec, reference) == 0
+    assert run_here(spec, store) == 0
+    group = zarr.open_group(store, mode="r+")
+    n_blocks = group["block_status"].shape[0]
+    assert n_blocks >= 3
+    # As if killed after the first block: the rest pending, their points empty.
+    group["block_status"][1:] = 0
+    chunk = group.attrs["block_chunks"][0]
+    group["point_status"][chunk:] = 0
+    group["sun_rotation_peak"][chunk:] = np.nan
+    # The cost model changed since (a new release): a fresh plan would cut other blocks.
+    method = METHODS["perturbation"]
+    monkeypatch.setattr(method, "group_cost", method.group_cost * 7)
+    assert prepare(spec)[1].n_blocks != n_blocks
+    assert run_here(spec, store) == 0
+    assert_same_store(store, reference)
+    assert int(zarr.open_group(store)["point_status"][:].min()) == 1
+
+
+def test_overwrite_never_deletes_a_folder_that_is_not_a_store(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    spec = write(tmp_path / "small.toml", SMALL_SPEC)
+    folder = tmp_path / "thesis"
+    folder.mkdir()
+    (folder / "chapter1.tex").write_text("precious")
+    assert run_here(spec, folder, "--overwrite") == 2
+    assert "not a gear-survey store" in capsys.readouterr().err
+    assert (folder / "chapter1.tex").read_text() == "precious"
+
+
+def test_rigid_body_modes_spec_is_bad_input_and_keeps_the_old_store(tmp_path, capsys):
+    spec = write(tmp_path / "small.toml", SMALL_SPEC)
+    store = tmp_path / "store.zarr"
+    assert run_here(spec, store) == 0
+    before = fingerprint(store)
+    rigid = write(
+        tmp_path / "rigid.toml",
+        SMALL_SPEC.replace('method = "perturbation"', 'method = "modes"').replace(
+            "[parameters]", "[parameters]\nring_fixed = false"
+        ),
+    )
+    assert run_here(rigid, store, "--overwrite") == 2
+    assert "rigid-body motion" in capsys.readouterr().err
+    assert fingerprint(store) == before
+
+
+def test_suite_checks_every_spec_before_running_any(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    write(tmp_path / "a.toml", SMALL_SPEC.replace('name = "small"', 'name = "a"'))
+    write(tmp_path / "b.toml", SMALL_SPEC.replace('name = "small"', 'name = "b"'))
+    write(tmp_path / "suite.toml", 'suite = ["a.toml", "b.toml"]\n')
+    # b's store exists from another spec: the suite must refuse before a runs
+    other = write(
+        tmp_path / "other.toml",
+        SMALL_SPEC.replace('name = "small"', 'name = "b"').replace("num = 340", "num = 20"),
+    )
+    assert main(["run", str(other), "--scheduler", "synchronous", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["run", "suite.toml", "--scheduler", "synchronous", "--no-progress"]) == 2
+    assert "made from another spec" in capsys.readouterr().err
+    assert not (tmp_path / "store" / "a.zarr").exists()

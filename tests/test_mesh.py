@@ -131,3 +131,10 @@ def test_relief_start_changes_both_lengths_equally():
     assert longer.relief_length("sun") == pytest.approx((37.9 - 28) / (360 / 27))
     with pytest.raises(ValueError, match="sun_tpm_start"):
         s.replace(sun_tpm_start=26 * DEG)  # tip and root reliefs would overlap
+
+
+@pytest.mark.parametrize("mesh, degrees", [("sun", 40.8), ("sun", 45.0), ("ring", 20.0)])
+def test_relief_start_beyond_the_tip_is_refused(mesh, degrees):
+    s = preset("bahk2013-1")
+    with pytest.raises(ValueError, match=f"'{mesh}_tpm_start'.*got -"):
+        s.replace(**{f"{mesh}_tpm_start": degrees * DEG, f"{mesh}_tpm_amount": 1e-5})

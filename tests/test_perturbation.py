@@ -168,3 +168,22 @@ def test_fig4_tpm_reduces_softening_and_contact_loss(published, system1):
     # 10 points: perturbation of model 1 against the paper's FE reductions
     assert 1 - peak["A"] / peak["none"] == pytest.approx(0.30, abs=0.10)
     assert 1 - peak["B"] / peak["none"] == pytest.approx(0.58, abs=0.12)
+
+
+def test_start_axis_before_amount_axis_matches_one_at_a_time(system1):
+    # starts along the first axis, amounts along the second (as a grid in that order)
+    solution = PerturbationSolution(system1, "fourier", 1)
+    starts = np.deg2rad([29.0, 31.0, 33.0])[:, None]
+    amounts = np.array([20, 50, 80, 110]) * UM
+    grid = solution.xi3(sun_tpm_amount=amounts[None, :], sun_tpm_start=starts)
+    for i, start in enumerate(starts[:, 0]):
+        for j, amount in enumerate(amounts):
+            assert grid[i, j] == pytest.approx(
+                solution.xi3(sun_tpm_amount=amount, sun_tpm_start=start), rel=1e-12
+            )
+
+
+def test_unequally_spaced_planets_say_why_there_is_no_rotational_mode():
+    s = preset("bahk2013-1").replace(planet_angles=tuple(np.deg2rad([0.0, 100.0, 230.0])))
+    with pytest.raises(ValueError, match="no rotational mode.*planet_angles"):
+        PerturbationSolution(s, "fourier", 1)

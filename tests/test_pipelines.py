@@ -120,4 +120,28 @@ def test_plot_and_compare_commands(tmp_path, monkeypatch):
     assert main(["compare", str(stores["fig14_static"]), str(stores["fig14_dynamic"])]) == 0
     assert Path(str(stores["fig14_dynamic"]) + ".ste_vs_dynamic.png").exists()
     assert main(["plot", str(stores["fig14_dynamic"]), "no_such_variable"]) == 2
+    assert (
+        main(
+            [
+                "plot",
+                str(stores["fig14_dynamic"]),
+                "sun_rotation_peak",
+                "--sel",
+                "sun_tpm_amount=abc",
+            ]
+        )
+        == 2
+    )
+    assert (
+        main(
+            [
+                "plot",
+                str(stores["fig14_dynamic"]),
+                "sun_rotation_peak",
+                "--sel",
+                "sun_tpm_amount=1e-5",
+            ]
+        )
+        == 2
+    )  # nothing left to plot against
     assert main(["plot", str(tmp_path / "missing.zarr"), "ste_rms"]) == 2

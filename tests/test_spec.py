@@ -90,6 +90,7 @@ def test_unit_strings(value, unit, expected):
         ("[parameters]\nsun_tpm_amont = 1e-5\n", r"'sun_tpm_amont' is unknown"),
         ("[parameters]\nsun_tpm_amount = true\n", r"'sun_tpm_amount' = True has the wrong type"),
         ("[parameters]\nsun_tpm_amount = 75\n", r"'sun_tpm_amount' = 75 is out of range.*1e-3"),
+        ("[parameters]\ntorque = 0.0\n", r"'torque' = 0.0 is out of range.*> 0"),
         (
             "[parameters]\ndamping_ratio = 1.5\n",
             r"'damping_ratio' = 1.5 is out of range.*\(0, 1\)",

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..gears import MODE_TYPES, PARAMETERS, PEAK_OUTPUTS, PerturbationSolution, modes
+from ..gears.matrices import lumped_model
 from ..gears.parameters import Parameter
 from ..gears.static import static_summary
 from ..gears.timedomain import TimeDomainModel, sweep_outputs
@@ -220,19 +221,24 @@ class ModesMethod(Method):
     def extra_coords(self, spec):
         base = spec.base_system()
         constrained = {"ring_fixed", "carrier_rotation_fixed"} & set(spec.grid)
-        n = 9 + 3 * base.n_planets if constrained else len(modes(base).frequency)
+        n = 9 + 3 * base.n_planets if constrained else len(lumped_model(base).labels)
         return {"mode_index": np.arange(1, n + 1)}
+
+    def check(self, spec):
+        if not {"ring_fixed", "carrier_rotation_fixed"} & set(spec.grid):
+            modes(spec.base_system(), spec.stiffness_model)  # raises for a rigid-body motion
 
     def compute_group(self, spec, system, method_values, arrays):
         solution = modes(system, spec.stiffness_model)
+        n = len(self.extra_coords(spec)["mode_index"])
         return {
-            "natural_frequency": _pad(solution.frequency, np.nan, spec, self),
-            "mode_type": _pad(np.array(solution.types, dtype=object), "", spec, self),
+            "natural_frequency": _pad(solution.frequency, np.nan, n),
+            "mode_type": _pad(np.array(solution.types, dtype=object), "", n),
         }
 
 
-def _pad(values, fill, spec, method):
-    n = len(method.extra_coords(spec)["mode_index"])
+def _pad(values, fill, n):
+    """`values` followed by `fill` up to length n (fewer free coordinates)."""
     out = np.full(n, fill, dtype=values.dtype)
     out[: len(values)] = values
     return out
@@ -260,7 +266,10 @@ class PerturbationMethod(Method):
 
     def check(self, spec):
         base = spec.base_system()
-        available = modes(base, spec.stiffness_model).types.count("rotational")
+        solution = modes(base, spec.stiffness_model)
+        available = solution.types.count("rotational")
+        if available == 0:
+            solution.rotational(1)  # raises, saying why there is no rotational mode
         wanted = spec.grid.get("mode", [spec.method_value("mode")])
         for m in wanted:
             if m > available:

@@ -23,6 +23,7 @@ from .store import (
     BLOCK_FAILED,
     BLOCK_PARTIAL,
     FINISHED,
+    StoreMismatch,
     create_store,
     failure_totals,
     finish_store,
@@ -48,6 +49,7 @@ class RunSummary:
     lost_blocks: int = 0
     store_failed_blocks: int = 0  # in the whole store, this run and earlier ones
     store_failed_points: int = 0
+    store_unfinished_blocks: int = 0
     seconds: float = 0.0
     messages: list = field(default_factory=list)
 
@@ -57,6 +59,7 @@ class RunSummary:
         return (
             self.store_failed_blocks == 0
             and self.store_failed_points == 0
+            and self.store_unfinished_blocks == 0
             and self.lost_blocks == 0
         )
 
@@ -76,9 +79,18 @@ def prepare(spec_path, store=None, scheduler="local", workers=None, overwrite=Fa
         check_scheduler(scheduler, workers)
     except ValueError as err:
         raise SpecError(str(err)) from None
-    layout = plan_blocks(spec, method)
     store = Path(store) if store is not None else default_store(spec)
     resume = open_store_for(store, spec, overwrite)
+    layout = plan_blocks(spec, method)
+    if resume:  # the store's chunks are the truth: the cost model may have changed since
+        _, attrs = read_block_status(store)
+        layout = BlockLayout(tuple(spec.grid), spec.shape, tuple(attrs["block_chunks"]))
+        if layout.n_blocks != attrs["n_blocks"]:
+            raise StoreMismatch(
+                f"--store {str(store)!r} has an inconsistent block layout "
+                f"({attrs['n_blocks']} blocks for chunks {attrs['block_chunks']}):"
+                " expected --overwrite to rebuild it"
+            )
     return spec, layout, store, resume
 
 
@@ -183,7 +195,9 @@ def run_survey(
                 summary.messages.append(f"block {block}: {message}")
         bar.close()
     summary.seconds = time.perf_counter() - clock
-    summary.store_failed_blocks, summary.store_failed_points = failure_totals(store)
+    (summary.store_failed_blocks, summary.store_failed_points, summary.store_unfinished_blocks) = (
+        failure_totals(store)
+    )
     finish_store(
         store,
         {

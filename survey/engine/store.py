@@ -175,10 +175,10 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
 def create_store(path, spec, method, layout: BlockLayout) -> None:
     """Write the empty store (template) at `path`, replacing anything there."""
     path = Path(path)
+    template = _template(spec, method, layout)  # anything that can fail, before deleting
     if path.exists():
         shutil.rmtree(path)
     with _quiet():
-        template = _template(spec, method, layout)
         # Blosc lz4 with byte shuffle: 1.6x faster to write than zarr's default zstd and
         # 28 % smaller on these float64 fields (benchmarks/RESULTS.md, Engine).
         encoding = {name: {"compressors": [COMPRESSOR]} for name in template.data_vars}
@@ -228,11 +228,12 @@ def open_store_for(path, spec, overwrite: bool) -> bool:
     except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
         attrs = None
     if attrs is None or "spec_hash" not in attrs:
-        if overwrite:
-            return False
+        if path.is_dir() and not any(path.iterdir()):
+            return False  # an empty folder: nothing to lose
+        # Never delete what this tool did not write, --overwrite or not.
         raise StoreMismatch(
-            f"--store {str(path)!r} exists and is not a gear-survey store: "
-            "expected a new path, or --overwrite to replace it"
+            f"--store {str(path)!r} exists and is not a gear-survey store (it is not deleted, "
+            "even with --overwrite): expected a new path or an existing store"
         )
     if attrs["spec_hash"] != spec.hash:
         if overwrite:
@@ -273,12 +274,14 @@ def read_block_status(path) -> tuple[np.ndarray, dict]:
     return group["block_status"][:], dict(group.attrs)
 
 
-def failure_totals(path) -> tuple[int, int]:
-    """(failed blocks, failed points) recorded in the store, from the block variables."""
+def failure_totals(path) -> tuple[int, int, int]:
+    """(failed blocks, failed points, blocks not finished) recorded in the store."""
     group = zarr.open_group(path, mode="r")
+    status = group["block_status"][:]
     return (
-        int((group["block_status"][:] == BLOCK_FAILED).sum()),
+        int((status == BLOCK_FAILED).sum()),
         int(group["block_failed_points"][:].sum()),
+        int((~np.isin(status, FINISHED)).sum()),
     )
 
 

@@ -38,6 +38,13 @@ class ModalSolution:
     def rotational(self, number: int) -> int:
         """Column of the `number`-th rotational mode (1 = lowest)."""
         found = [i for i, kind in enumerate(self.types) if kind == "rotational"]
+        if not found:
+            raise ValueError(
+                "the system has no rotational mode: its planet spacing couples rotation "
+                "and translation in every mode (Lin & Parker), and the perturbation "
+                "solution needs a non-degenerate rotational mode; expected equally spaced "
+                "or diametrically opposed planets (planet_angles)"
+            )
         if not 1 <= number <= len(found):
             raise ValueError(
                 f"parameter 'mode' = {number!r} is invalid: expected 1 to "

@@ -274,7 +274,14 @@ _PARAMETER_LIST = [
         "ring roll angle where tip relief starts (root relief mirrors it)",
         "between the ring tip roll angle and the tip plus half the contact length",
     ),
-    _P("torque", "N m", "float", "input torque on the sun", ">= 0", _nonnegative),
+    _P(
+        "torque",
+        "N m",
+        "float",
+        "input torque on the sun",
+        "> 0 (the meshes need load)",
+        _positive,
+    ),
     _P(
         "damping_ratio", "1", "float", "modal damping ratio zeta", "in (0, 1)", lambda v: 0 < v < 1
     ),
@@ -388,15 +395,20 @@ class GearSystem:
             kmin = getattr(self, f"{mesh}_stiffness_min")
             if kmin > kmax:
                 _fail(f"{mesh}_stiffness_min", kmin, f"<= {mesh}_stiffness_max ({kmax:g} N/m)")
+            if getattr(self, f"{mesh}_tpm_amount") == 0 and math.isnan(
+                getattr(self, f"{mesh}_tpm_start")
+            ):
+                continue  # no relief at its default start: no shape to check (e.g. cr > 2)
             length = self.relief_length(mesh)
             cr = getattr(self, f"{mesh}_contact_ratio")
-            if not 0 < length <= cr / 2 + 1e-12:
+            if not relief_length_valid(length, cr):
                 start = getattr(self, f"{mesh}_tpm_start")
                 _fail(
                     f"{mesh}_tpm_start",
                     start,
-                    f"a relief length in (0, contact_ratio/2 = {cr / 2:.3f}] mesh cycles "
-                    f"(got {length:.3f} cycles; the tip and root reliefs must not overlap)",
+                    f"a relief length in (0, {mesh}_contact_ratio/2 = {cr / 2:.3f}] mesh cycles "
+                    f"(got {length:.3f} cycles: the relief must start between the tip and "
+                    "the point where tip and root reliefs would overlap)",
                 )
 
     def _check_planets(self):
@@ -434,14 +446,29 @@ class GearSystem:
         start = getattr(self, f"{mesh}_tpm_start")
         return self.hpstc_roll(mesh) if math.isnan(start) else start
 
-    def relief_length(self, mesh: str) -> float:
-        """Length of tip (and of root) relief in mesh cycles of contact."""
+    def relief_length(self, mesh: str, start=None):
+        """Length of tip (and of root) relief in mesh cycles of contact, for the
+        system's start or the start roll angle(s) `start` [rad] (NaN: HPSTC).
+
+        Signed: the sun's relief starts below its tip roll angle, the ring's (an
+        internal gear) above it; a start on the wrong side gives a length <= 0.
+        """
+        if start is None:
+            start = self.relief_start(mesh)
+        start = np.where(np.isnan(start), self.hpstc_roll(mesh), start)
         tip = getattr(self, f"{mesh}_tip_roll_angle")
-        return abs(tip - self.relief_start(mesh)) / self.mesh_cycle_roll(mesh)
+        sign = 1.0 if mesh == "sun" else -1.0
+        length = sign * (tip - start) / self.mesh_cycle_roll(mesh)
+        return float(length) if np.ndim(length) == 0 else length
 
     def replace(self, **changes) -> GearSystem:
         """A copy with some parameters changed (validated again)."""
         return dataclasses.replace(self, **changes)
+
+
+def relief_length_valid(length, contact_ratio):
+    """Relief lengths [cycles] that fit: 0 < L <= contact_ratio / 2 (elementwise)."""
+    return (length > 0) & (length <= contact_ratio / 2 + 1e-12)
 
 
 def _fail(name, value, rule):

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .modes import ModalSolution, modes
-from .parameters import GearSystem
+from .parameters import GearSystem, relief_length_valid
 from .stiffness import MESHES, mesh_stiffness, mesh_timing, planet_delays
 from .tpm import excitation_harmonics
 
@@ -120,12 +120,9 @@ class PerturbationSolution:
         """(F^(0), F^(1)) [N/m] of planet 1's `mesh` per metre of relief, for relief
         start roll angle(s) `start` [rad] (NaN: HPSTC)."""
         s = self.system
-        start = np.asarray(start, dtype=float)
-        start = np.where(np.isnan(start), s.hpstc_roll(mesh), start)
-        tip = getattr(s, f"{mesh}_tip_roll_angle")
-        length = np.abs(tip - start) / s.mesh_cycle_roll(mesh)
+        length = np.asarray(s.relief_length(mesh, np.asarray(start, dtype=float)))
         cr, entry = mesh_timing(s, mesh)
-        bad = (length <= 0) | (length > cr / 2 + 1e-12)
+        bad = ~relief_length_valid(length, cr)
         stiffness = mesh_stiffness(s, mesh, self.stiffness_model, with_tpm=True)
         f0, f1 = excitation_harmonics(
             stiffness, cr, entry, np.where(bad, cr / 4, length), n_harmonics=1
@@ -153,7 +150,9 @@ class PerturbationSolution:
         amounts = {m: np.asarray(a, dtype=float) for m, a in amounts.items()}
         slopes = {}
         for m in MESHES:
-            unique, inverse = np.unique(np.asarray(starts[m], dtype=float), return_inverse=True)
+            values = np.asarray(starts[m], dtype=float)
+            unique, inverse = np.unique(values, return_inverse=True)
+            inverse = inverse.reshape(values.shape)  # numpy < 2 returns it flat
             f0, f1 = self.unit_excitation(m, unique)
             slopes[m] = (f0[inverse], f1[inverse])
         # Most points share one variant (amounts > 0), so the variants are applied as

@@ -32,9 +32,11 @@ __all__ = ["STEPS_PER_CYCLE", "SweepResult", "TimeDomainModel", "sweep_outputs"]
 
 STEPS_PER_CYCLE = 128
 BLOW_UP = 1e-2  # m: a deflection this large means the integration diverged
+# Compiled once per machine (cache); without the GIL so that threads run in parallel.
+_jit = numba.njit(cache=True, nogil=True)
 
 
-@numba.njit(cache=True)
+@_jit
 def _mesh_forces(x, phase, bmat, kb, hb, out):
     """Total force along each mesh's line of action at table phase `phase`."""
     for i in range(bmat.shape[0]):
@@ -51,7 +53,7 @@ def _mesh_forces(x, phase, bmat, kb, hb, out):
         out[i] = s
 
 
-@numba.njit(cache=True)
+@_jit
 def _acceleration(x, v, phase, minv, cmat, kmat, force, bmat, kb, hb, g, out):
     _mesh_forces(x, phase, bmat, kb, hb, g)
     n = x.shape[0]
@@ -64,7 +66,7 @@ def _acceleration(x, v, phase, minv, cmat, kmat, force, bmat, kb, hb, g, out):
         out[k] = f * minv[k]
 
 
-@numba.njit(cache=True)
+@_jit
 def _contact_state(x, phase, bmat, kb, hb):
     """(any mesh fully out of contact, any pair within its contact interval out)."""
     mesh_lost = False
@@ -87,7 +89,7 @@ def _contact_state(x, phase, bmat, kb, hb):
     return mesh_lost, pair_lost
 
 
-@numba.njit(cache=True)
+@_jit
 def _stage(x, v, slope_x, slope_v, dt, out_x, out_v):
     """One Runge-Kutta stage state: (x + dt slope_x, v + dt slope_v)."""
     for k in range(x.shape[0]):
@@ -95,7 +97,7 @@ def _stage(x, v, slope_x, slope_v, dt, out_x, out_v):
         out_v[k] = v[k] + dt * slope_v[k]
 
 
-@numba.njit(cache=True)
+@_jit
 def _rk4_cycles(
     x,
     v,
