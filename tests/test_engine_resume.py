@@ -579,3 +579,16 @@ def test_suite_checks_every_spec_before_running_any(tmp_path, monkeypatch, capsy
     assert main(["run", "suite.toml", "--scheduler", "synchronous", "--no-progress"]) == 2
     assert "made from another spec" in capsys.readouterr().err
     assert not (tmp_path / "store" / "a.zarr").exists()
+
+
+def test_resume_refuses_a_store_missing_this_versions_outputs(tmp_path, capsys):
+    import shutil
+
+    spec = write(tmp_path / "small.toml", SMALL_SPEC)
+    store = tmp_path / "store.zarr"
+    assert run_here(spec, store) == 0
+    shutil.rmtree(store / "planet_translation_peak")  # as if written by an older release
+    assert run_here(spec, store) == 2
+    err = capsys.readouterr().err
+    assert "'planet_translation_peak'" in err and "--overwrite" in err
+    assert run_here(spec, store, "--overwrite") == 0

@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import zarr
 from tqdm import tqdm
 
 from .blocks import BlockLayout, plan_blocks
@@ -29,6 +30,7 @@ from .store import (
     finish_store,
     open_store_for,
     read_block_status,
+    stored_names,
     write_block,
 )
 
@@ -84,6 +86,16 @@ def prepare(spec_path, store=None, scheduler="local", workers=None, overwrite=Fa
     layout = plan_blocks(spec, method)
     if resume:  # the store's chunks are the truth: the cost model may have changed since
         _, attrs = read_block_status(store)
+        missing = sorted(
+            set(stored_names(method))
+            - set(zarr.open_group(store, mode="r", use_consolidated=False).keys())
+        )
+        if missing:
+            raise StoreMismatch(
+                f"--store {str(store)!r} was written by gear-survey "
+                f"{attrs.get('package_version')} without {missing[0]!r}, which this version "
+                "writes: expected --overwrite to recompute it"
+            )
         layout = BlockLayout(tuple(spec.grid), spec.shape, tuple(attrs["block_chunks"]))
         if layout.n_blocks != attrs["n_blocks"]:
             raise StoreMismatch(

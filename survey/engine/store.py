@@ -172,6 +172,17 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+def stored_names(method) -> list[str]:
+    """Arrays a store of `method` holds besides the coordinates."""
+    return [o.name for o in method.outputs] + [
+        "point_status",
+        "block_status",
+        "block_failed_points",
+        "block_seconds",
+        "block_error",
+    ]
+
+
 def create_store(path, spec, method, layout: BlockLayout) -> None:
     """Write the empty store (template) at `path`, replacing anything there."""
     path = Path(path)
