@@ -26,6 +26,7 @@ PICKS = {  # store -> report image
     "fig17": "sun_rotation_peak.png",
     "fig19": "sun_rotation_peak_mode1.png",
     "fig21": "sun_rotation_peak_mode1.png",
+    "sensitivity": "sun_rotation_peak_sensitivity.png",
 }
 
 

@@ -213,3 +213,23 @@ def test_plot_ste_vs_dynamic_twin_axes():
     left, right = fig.axes
     assert left.get_xlabel() == "amount [um]" and right.get_ylabel() == "peak [um]"
     assert len(left.lines) == 4 and len(right.lines) == 2
+
+
+def test_plot_sensitivity_bars():
+    from survey.analysis.figures import plot_sensitivity
+
+    indices = xr.Dataset(
+        {
+            "S1": ("parameter", [0.3, 0.4, 0.0]),
+            "S1_conf": ("parameter", [0.01, 0.01, 0.01]),
+            "ST": ("parameter", [0.55, 0.44, 0.24]),
+            "ST_conf": ("parameter", [0.02, 0.02, 0.02]),
+        },
+        coords={"parameter": ["x1", "x2", "x3"]},
+        attrs={"method": "sobol", "variable": "f"},
+    )
+    ax = plot_sensitivity(indices).axes[0]
+    heights = [p.get_height() for p in ax.patches]
+    assert heights == pytest.approx([0.3, 0.4, 0.0, 0.55, 0.44, 0.24])
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["x1", "x2", "x3"]
+    assert ax.get_ylabel() == "Sobol index [1]"

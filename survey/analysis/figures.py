@@ -18,7 +18,15 @@ import xarray as xr  # noqa: E402
 
 from .optima import optimum  # noqa: E402
 
-__all__ = ["display", "plot_map", "plot_response", "plot_ste_vs_dynamic", "plot_sweep", "save"]
+__all__ = [
+    "display",
+    "plot_map",
+    "plot_response",
+    "plot_sensitivity",
+    "plot_ste_vs_dynamic",
+    "plot_sweep",
+    "save",
+]
 
 # SI unit -> (display unit, factor)
 _DISPLAY = {
@@ -157,6 +165,37 @@ def plot_ste_vs_dynamic(static: xr.Dataset, dynamic: xr.DataArray, axis: str = "
     more = right.get_legend_handles_labels()
     left.legend(handles[0] + more[0], handles[1] + more[1], fontsize="small")
     left.grid(alpha=0.3)
+    return fig
+
+
+def plot_sensitivity(indices: xr.Dataset, ax=None):
+    """Bars of Sobol S1 and ST (with confidence) or Morris mu* and sigma per parameter."""
+    fig, ax = _axes(ax)
+    pairs = ("S1", "ST") if "S1" in indices else ("mu_star", "sigma")
+    names = [str(p) for p in indices.parameter.values]
+    x = np.arange(len(names))
+    for k, key in enumerate(pairs):
+        conf = indices.get(f"{key}_conf")
+        ax.bar(
+            x + (k - 0.5) * 0.38,
+            indices[key].values,
+            0.38,
+            label=key,
+            yerr=None if conf is None else conf.values,
+            capsize=3,
+        )
+    ax.set_xticks(x, names, rotation=20, ha="right")
+    ax.set_ylabel(
+        "Sobol index [1]"
+        if pairs[0] == "S1"
+        else f"Morris indices [{indices.attrs.get('units', '')}]"
+    )
+    ax.set_title(
+        f"{indices.attrs.get('method', '')}: {indices.attrs.get('variable', '')}",
+        fontsize="medium",
+    )
+    ax.legend(fontsize="small")
+    ax.grid(alpha=0.3, axis="y")
     return fig
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import xarray as xr
 
 from ..engine.sampling import SAMPLE
-from .figures import _DISPLAY, plot_map, plot_response, plot_sweep, save
+from .figures import _DISPLAY, plot_map, plot_response, plot_sensitivity, plot_sweep, save
 from .optima import optimum
 from .sensitivity import global_sensitivity
 
@@ -76,6 +76,11 @@ def _figures(ds, out: Path) -> list[tuple[str, str]]:
         ):
             continue  # drawn with its time-domain twin / a property, not a response
         da = ds[variable]
+        if SAMPLE in da.dims:
+            indices = global_sensitivity(_first(ds, [SAMPLE]), variable)
+            save(plot_sensitivity(indices), out / f"{variable}_sensitivity.png")
+            made.append((f"{variable}_sensitivity.png", f"global sensitivity of {variable}"))
+            continue
         if method == "timedomain" and "mesh_frequency" in da.dims:
             others = [d for d in da.dims if d != "mesh_frequency"]
             hue = next((d for d in others if da.sizes[d] <= _MAX_LINES), None)
