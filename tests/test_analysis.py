@@ -76,6 +76,21 @@ def test_elasticities_of_a_power_law_are_exact():
     assert float(result["elasticity_b"]) == pytest.approx(-0.5, rel=1e-12)
 
 
+def _sampled(method, n, seed, bounds, rows, y) -> xr.Dataset:
+    """A store-like Dataset of outputs `y` on the sampled design `rows`."""
+    settings = {
+        "method": method,
+        "n": n,
+        "seed": seed,
+        "bounds": {k: list(v) for k, v in bounds.items()},
+    }
+    return xr.Dataset(
+        {"f": (SAMPLE, y)},
+        coords={SAMPLE: np.arange(y.size), **{k: (SAMPLE, v) for k, v in rows.items()}},
+        attrs={"sampling": json.dumps(settings)},
+    )
+
+
 def test_sobol_indices_of_ishigami_match_published_values():
     """Ishigami (a = 7, b = 0.1) first and total order indices, analytic values from
     Saltelli et al. (2008, Global Sensitivity Analysis: The Primer): S1 = 0.3139, 0.4424,
@@ -87,20 +102,7 @@ def test_sobol_indices_of_ishigami_match_published_values():
         + 7 * np.sin(rows["x2"]) ** 2
         + 0.1 * rows["x3"] ** 4 * np.sin(rows["x1"])
     )
-    ds = xr.Dataset(
-        {"f": (SAMPLE, y)},
-        coords={SAMPLE: np.arange(y.size), **{k: (SAMPLE, v) for k, v in rows.items()}},
-        attrs={
-            "sampling": json.dumps(
-                {
-                    "method": "sobol",
-                    "n": 4096,
-                    "seed": 1,
-                    "bounds": {k: list(v) for k, v in bounds.items()},
-                }
-            )
-        },
-    )
+    ds = _sampled("sobol", 4096, 1, bounds, rows, y)
     result = global_sensitivity(ds, "f")
     np.testing.assert_allclose(result["S1"], [0.3139, 0.4424, 0.0], atol=0.03)
     np.testing.assert_allclose(result["ST"], [0.5576, 0.4424, 0.2437], atol=0.03)
@@ -110,20 +112,7 @@ def test_morris_ranks_inputs_of_a_linear_function():
     bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0)}
     rows = draw_sample("morris", 40, 3, bounds)
     y = 5 * rows["a"] + 1 * rows["b"] + 0 * rows["c"]
-    ds = xr.Dataset(
-        {"f": (SAMPLE, y)},
-        coords={**{k: (SAMPLE, v) for k, v in rows.items()}},
-        attrs={
-            "sampling": json.dumps(
-                {
-                    "method": "morris",
-                    "n": 40,
-                    "seed": 3,
-                    "bounds": {k: list(v) for k, v in bounds.items()},
-                }
-            )
-        },
-    )
+    ds = _sampled("morris", 40, 3, bounds, rows, y)
     mu_star = global_sensitivity(ds, "f")["mu_star"].values
     np.testing.assert_allclose(mu_star, [5.0, 1.0, 0.0], atol=1e-9)  # exact for linear f
 
