@@ -279,51 +279,38 @@ def test_jobqueue_cluster_job_script(kind, batch_system):
     assert (batch_system / "cancelled.txt").read_text().split() == [KINDS[kind]["cancel"], "4242"]
 
 
+def job_script(kind: str, walltime: str, **config) -> str:
+    """The job script jobqueue_cluster builds under that walltime (and extra config)."""
+    with dask.config.set(jobqueue_config(kind, walltime, **config)):
+        cluster = jobqueue_cluster(kind, 2)
+        try:
+            return cluster.job_script()
+        finally:
+            cluster.close()
+
+
 @pytest.mark.parametrize(
     ("walltime", "seconds"), [("00:30:00", 1800), ("12:00:00", 43200), ("45:00", 2700)]
 )
 def test_jobqueue_lifetime_follows_walltime(walltime, seconds, batch_system):
-    with dask.config.set(jobqueue_config("pbs", walltime)):
-        cluster = jobqueue_cluster("pbs", 2)
-        try:
-            lifetime, stagger = lifetime_of(cluster.job_script())
-        finally:
-            cluster.close()
+    lifetime, stagger = lifetime_of(job_script("pbs", walltime))
     assert seconds / 2 < lifetime < lifetime + stagger < seconds
 
 
 def test_slurm_walltime_with_days(batch_system):
-    with dask.config.set(jobqueue_config("slurm", "1-00:00:00")):
-        cluster = jobqueue_cluster("slurm", 2)
-        try:
-            script = cluster.job_script()
-        finally:
-            cluster.close()
+    script = job_script("slurm", "1-00:00:00")
     assert "#SBATCH -t 1-00:00:00" in script
     lifetime, stagger = lifetime_of(script)
     assert 23 * 3600 < lifetime < lifetime + stagger < 24 * 3600
 
 
 def test_slurm_walltime_in_minutes(batch_system):
-    with dask.config.set(jobqueue_config("slurm", "90")):
-        cluster = jobqueue_cluster("slurm", 2)
-        try:
-            lifetime, stagger = lifetime_of(cluster.job_script())
-        finally:
-            cluster.close()
+    lifetime, stagger = lifetime_of(job_script("slurm", "90"))
     assert 3600 < lifetime < lifetime + stagger < 90 * 60
 
 
 def test_jobqueue_keeps_configured_worker_extra_args(batch_system):
-    config = jobqueue_config(
-        "slurm", "02:00:00", **{"worker-extra-args": ["--resources", "GPU=1"]}
-    )
-    with dask.config.set(config):
-        cluster = jobqueue_cluster("slurm", 2)
-        try:
-            script = cluster.job_script()
-        finally:
-            cluster.close()
+    script = job_script("slurm", "02:00:00", **{"worker-extra-args": ["--resources", "GPU=1"]})
     assert "--lifetime" in script
     assert "--resources GPU=1" in script
 
