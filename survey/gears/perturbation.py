@@ -97,6 +97,20 @@ class PerturbationSolution:
         self._v = v
         self._coefficients = {}
 
+    def _relief(
+        self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None, ring_tpm_start=None
+    ) -> dict:
+        """{mesh: (amount [m], start [rad])}, the system's own where not given."""
+        s = self.system
+        given = {"sun": (sun_tpm_amount, sun_tpm_start), "ring": (ring_tpm_amount, ring_tpm_start)}
+        return {
+            m: (
+                getattr(s, f"{m}_tpm_amount") if amount is None else amount,
+                getattr(s, f"{m}_tpm_start") if start is None else start,
+            )
+            for m, (amount, start) in given.items()
+        }
+
     def _mesh_c1(self, mesh: str, with_tpm: bool) -> np.ndarray:
         c1 = mesh_stiffness(self.system, mesh, self.stiffness_model, with_tpm).harmonics(1)[0]
         return c1 * self._phase[mesh]
@@ -138,16 +152,9 @@ class PerturbationSolution:
         relief-shape work is done once per distinct start, the amounts are a
         multiply-add (Xi_3 is affine in them). Shapes out of range give NaN.
         """
-        s = self.system
-        amounts = {
-            "sun": s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
-            "ring": s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount,
-        }
-        starts = {
-            "sun": s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start,
-            "ring": s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start,
-        }
-        amounts = {m: np.asarray(a, dtype=float) for m, a in amounts.items()}
+        relief = self._relief(sun_tpm_amount, sun_tpm_start, ring_tpm_amount, ring_tpm_start)
+        amounts = {m: np.asarray(relief[m][0], dtype=float) for m in MESHES}
+        starts = {m: relief[m][1] for m in MESHES}
         slopes = {}
         for m in MESHES:
             values = np.asarray(starts[m], dtype=float)
@@ -184,17 +191,7 @@ class PerturbationSolution:
         self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None, ring_tpm_start=None
     ) -> np.ndarray:
         """x_s [m]: K0 x_s = F + E^(0) for scalar relief (defaults: the system's own)."""
-        s = self.system
-        relief = {
-            "sun": (
-                s.sun_tpm_amount if sun_tpm_amount is None else sun_tpm_amount,
-                s.sun_tpm_start if sun_tpm_start is None else sun_tpm_start,
-            ),
-            "ring": (
-                s.ring_tpm_amount if ring_tpm_amount is None else ring_tpm_amount,
-                s.ring_tpm_start if ring_tpm_start is None else ring_tpm_start,
-            ),
-        }
+        relief = self._relief(sun_tpm_amount, sun_tpm_start, ring_tpm_amount, ring_tpm_start)
         x = self._x_torque.copy()
         for m, (amount, start) in relief.items():
             if amount > 0:
@@ -231,20 +228,17 @@ class PerturbationSolution:
         s = self.system
         zeta = s.damping_ratio if damping_ratio is None else damping_ratio
         a = np.asarray(amplitude, dtype=float)
-        amounts = {
-            "sun": relief.get("sun_tpm_amount", s.sun_tpm_amount),
-            "ring": relief.get("ring_tpm_amount", s.ring_tpm_amount),
-        }
+        given = self._relief(**relief)
         xi3 = abs(complex(self.xi3(**relief)))
         x_s = self.static_deflection(**relief)
         stiffness_loss = np.zeros_like(a)
         contact_loss = np.zeros_like(a)
         for m in MESHES:
-            k = mesh_stiffness(self.system, m, self.stiffness_model, amounts[m] > 0).mean
-            start = relief.get(f"{m}_tpm_start", getattr(s, f"{m}_tpm_start"))
-            f0 = float(self.unit_excitation(m, start)[0]) if amounts[m] > 0 else 0.0
+            amount, start = given[m]
+            k = mesh_stiffness(self.system, m, self.stiffness_model, amount > 0).mean
+            f0 = float(self.unit_excitation(m, start)[0]) if amount > 0 else 0.0
             for b in self._b[m]:
-                mean_force = k * (b @ x_s) - amounts[m] * f0
+                mean_force = k * (b @ x_s) - amount * f0
                 d = abs(b @ self._v)
                 ratio = np.clip(mean_force / np.maximum(k * d * a, 1e-300), -1.0, 1.0)
                 beta = np.arccos(ratio)
