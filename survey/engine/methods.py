@@ -71,6 +71,11 @@ METHOD_PARAMETERS: dict[str, Parameter] = {
 }
 
 
+def describe(name: str) -> Parameter:
+    """The Parameter entry of a system or method parameter name."""
+    return PARAMETERS.get(name) or METHOD_PARAMETERS[name]
+
+
 @dataclass(frozen=True)
 class Output:
     """One output variable: name, units, long_name; extra trailing dims; dtype."""

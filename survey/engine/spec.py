@@ -18,7 +18,7 @@ import numpy as np
 
 from ..gears import PARAMETERS, PRESETS, STIFFNESS_MODELS, GearSystem, ParameterError, preset
 from ..gears.parameters import Parameter
-from .methods import METHOD_PARAMETERS, METHODS
+from .methods import METHOD_PARAMETERS, METHODS, describe
 from .sampling import SAMPLE, SAMPLERS, draw_sample
 from .units import to_si
 
@@ -221,10 +221,6 @@ def _table(raw, key):
     return value
 
 
-def _describe(name) -> Parameter:
-    return PARAMETERS.get(name) or METHOD_PARAMETERS[name]
-
-
 def _value(name, value, accepted, method, where):
     if name not in accepted:
         if name in METHOD_PARAMETERS:
@@ -236,7 +232,7 @@ def _value(name, value, accepted, method, where):
             f"{where} parameter {name!r} is unknown: expected a name from SPEC "
             f"section 2 (e.g. {', '.join(sorted(accepted)[:6])}, ...)"
         )
-    p = _describe(name)
+    p = describe(name)
     converted = _convert(p, value, where)
     if p.check is not None and not p.check(converted):
         raise SpecError(
@@ -285,7 +281,7 @@ def _axis(name, value, accepted, method):
         num = value["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise SpecError(f"{where}.num = {num!r} is invalid: expected an integer >= 1")
-        p = _describe(name) if name in accepted else None
+        p = describe(name) if name in accepted else None
         if p is None:
             _value(name, value["start"], accepted, method, "[grid]")  # raises: unknown name
         if p.kind != "float":
@@ -341,7 +337,7 @@ def _sampling(table, accepted, method, parameters, grid):
         if not isinstance(pair, list) or len(pair) != 2:
             raise SpecError(f"{where} = {pair!r} is invalid: expected [low, high]")
         lo, hi = (_value(name, v, accepted, method, "[sample.bounds]") for v in pair)
-        if _describe(name).kind != "float" or not lo < hi:
+        if describe(name).kind != "float" or not lo < hi:
             raise SpecError(
                 f"{where} = {pair!r} is invalid: expected a real-valued parameter with low < high"
             )

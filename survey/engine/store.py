@@ -25,9 +25,8 @@ import zarr
 from zarr.codecs import BloscCodec
 
 from .. import __version__
-from ..gears import PARAMETERS
 from .blocks import BlockLayout
-from .methods import METHOD_PARAMETERS, POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult
+from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult, describe
 from .sampling import SAMPLE
 
 __all__ = [
@@ -95,7 +94,7 @@ def _versions() -> dict:
 def _axis_attrs(name: str) -> dict:
     if name == SAMPLE:
         return {"units": "1", "long_name": "row of the sampled design (SALib order)"}
-    p = PARAMETERS.get(name) or METHOD_PARAMETERS[name]
+    p = describe(name)
     return {"units": p.unit, "long_name": p.description}
 
 
