@@ -50,7 +50,9 @@ def open_store(path, partial: bool = False):
     return _open_store(path, partial)
 
 
-def run(spec, store=None, scheduler=None, workers=None, overwrite=False, progress=True):
+def run(
+    spec, store=None, scheduler=None, workers=None, overwrite=False, progress=True, reuse=None
+):
     """Run (or resume) a survey and return its store as an xarray Dataset.
 
     Parameters
@@ -68,6 +70,9 @@ def run(spec, store=None, scheduler=None, workers=None, overwrite=False, progres
         Replace a store made from another spec.
     progress : bool
         Show a progress bar (a widget in Jupyter).
+    reuse : str or Path, optional
+        An earlier store: its done points whose complete inputs equal points of this
+        survey are copied, only the rest is computed (as `survey run --reuse`).
 
     Returns
     -------
@@ -84,6 +89,7 @@ def run(spec, store=None, scheduler=None, workers=None, overwrite=False, progres
         workers=workers,
         overwrite=overwrite,
         progress=progress,
+        reuse=reuse,
     )
     ds = _open_store(summary.store, partial=True)
     record = dataclasses.asdict(summary)

@@ -52,6 +52,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--overwrite", action="store_true", help="replace a store made from another spec"
     )
+    run.add_argument(
+        "--reuse",
+        metavar="OLD_STORE",
+        help="copy the points whose complete inputs equal done points of this earlier "
+        "store; compute only the rest",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument(
         "--max-points",
@@ -411,6 +417,12 @@ def main(argv=None) -> int:
         print(f"survey: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if suite:
+        if args.reuse:
+            print(
+                "survey: error: --reuse does not apply to a suite: expected one spec",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
         if args.store:
             print(
                 "survey: error: --store does not apply to a suite (each spec writes "
@@ -475,6 +487,7 @@ def _run(spec, args) -> int:
             overwrite=args.overwrite,
             progress=not args.no_progress,
             limits=_limits(args),
+            reuse=args.reuse,
         )
     except (SpecError, StoreMismatch, StoreBusy) as err:
         print(f"survey: error: {err}", file=sys.stderr)
@@ -487,7 +500,8 @@ def _run(spec, args) -> int:
         )
     print(
         f"{summary.computed_blocks:,} blocks computed, {summary.resumed_blocks:,} resumed, "
-        f"{summary.failed_blocks:,} failed, {summary.lost_blocks:,} lost; "
+        + (f"{summary.reused_points:,} points reused, " if args.reuse else "")
+        + f"{summary.failed_blocks:,} failed, {summary.lost_blocks:,} lost; "
         f"{summary.store_failed_points:,} of {summary.n_points:,} points failed in the store; "
         f"{summary.seconds:.1f} s; store {summary.store}",
         file=sys.stderr,

@@ -326,10 +326,12 @@ def objective_store(result: DesignResult) -> xr.Dataset:
             ),
         },
         coords={  # units and meaning as the parameter schema declares them
-            name: (name, values, {"units": PARAMETERS[name].unit,
-                                  "long_name": PARAMETERS[name].description})
-            for name, values in (("sun_tpm_start", r.starts),
-                                 ("sun_tpm_amount", r.curve_amounts))
+            name: (
+                name,
+                values,
+                {"units": PARAMETERS[name].unit, "long_name": PARAMETERS[name].description},
+            )
+            for name, values in (("sun_tpm_start", r.starts), ("sun_tpm_amount", r.curve_amounts))
         },  # fmt: skip
         attrs=attrs,
     )

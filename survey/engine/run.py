@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import zarr
 from tqdm.auto import tqdm  # a widget in Jupyter, text elsewhere
 
@@ -20,6 +21,7 @@ from .blocks import BlockLayout, plan_blocks
 from .guards import SizeLimits, check_size, check_store_path
 from .lock import StoreLock
 from .methods import METHODS, POINT_FAILED, check_stiffness
+from .reuse import compute_reusing, describe, plan_reuse
 from .schedulers import AUTO_SECONDS, check_scheduler, choose_scheduler, open_executor
 from .spec import Spec, SpecError, load_spec, parse_spec
 from .store import (
@@ -65,6 +67,7 @@ class RunSummary:
     store_failed_blocks: int = 0  # in the whole store, this run and earlier ones
     store_failed_points: int = 0
     store_unfinished_blocks: int = 0
+    reused_points: int = 0  # copied from the --reuse store
     seconds: float = 0.0
     messages: list = field(default_factory=list)
 
@@ -143,35 +146,57 @@ def _spec(text: str, systems: bytes) -> Spec:
     return parse_spec(text, check_values=False, systems=pickle.loads(systems))
 
 
-def run_block(task, previous=None) -> tuple[int, int, int, str]:
+def run_block(task, previous=None) -> tuple[int, int, int, str, int]:
     """Compute and write one block; runs on a worker.
 
-    task = (store, spec_text, pickled systems, chunks, block). Returns (block, status,
-    failed points, message). An exception inside the method is recorded as a
-    failed block with NaN outputs, never raised. A segment of a chained sweep starts
-    from the end state its previous segment stored (`previous` is that task's result,
-    passed only to order the tasks).
+    task = (store, spec_text, pickled systems, chunks, block, reuse plan or None).
+    Returns (block, status, failed points, message, points copied by the plan). An
+    exception inside the method is recorded as a failed block with NaN outputs,
+    never raised. A segment of a chained sweep starts from the end state its
+    previous segment stored (`previous` is that task's result, passed only to order
+    the tasks).
     """
-    store, text, systems, chunks, block = task
+    store, text, systems, chunks, block, plan = task
     spec = _spec(text, systems)
     layout = BlockLayout(tuple(spec.grid), spec.shape, tuple(chunks))
     values = {a: v[s] for (a, v), s in zip(spec.grid.items(), layout.region(block), strict=True)}
     method = METHODS[spec.method]
     start = time.perf_counter()
-    state = None
+    state, before = None, None
     if state_width(spec, method, layout):
         axis = next(a for a in layout.axes if a in method.sequential_axes)
         before = layout.previous_segment(block, axis)
         state = None if before is None else read_state(store, before)
+    copied = 0
     try:
-        result = method.compute(spec, values, state)
+        if state is not None and np.isnan(state).all():
+            # The previous segment holds no end state (it failed, or --reuse copied it):
+            # starting from rest instead would be silently wrong.
+            state = None
+            if plan is None or not plan.candidates:
+                raise RuntimeError(_NO_STATE.format(before=before))
+        if plan is not None and plan.candidates:
+            result, copied = compute_reusing(
+                plan, spec, values, layout.region(block), layout.chunks, state
+            )
+            if before is not None and state is None and copied < layout.size(block):
+                raise RuntimeError(_NO_STATE.format(before=before))
+        else:
+            result = method.compute(spec, values, state)
         status = BLOCK_PARTIAL if result.n_failed else BLOCK_DONE
         message = "; ".join(result.messages)
     except Exception as err:  # noqa: BLE001 - recorded in the store, the survey goes on
         result = method.empty(spec, values, POINT_FAILED)
         status, message = BLOCK_FAILED, f"{type(err).__name__}: {err}"
+        copied = 0
     write_block(store, layout, block, result, status, message, time.perf_counter() - start)
-    return block, status, result.n_failed, message
+    return block, status, result.n_failed, message, copied
+
+
+_NO_STATE = (
+    "the previous segment of this sweep (block {before}) holds no end state (it failed, "
+    "or --reuse copied it): expected `survey run` again (with the same --reuse)"
+)
 
 
 def run_survey(
@@ -183,10 +208,15 @@ def run_survey(
     progress=True,
     log=None,
     limits=None,
+    reuse=None,
 ) -> RunSummary:
-    """Run (or resume) the survey of `spec_path` (a spec file or a Spec); see docs/spec.md."""
+    """Run (or resume) the survey of `spec_path` (a spec file or a Spec); see docs/spec.md.
+
+    reuse: an earlier store whose points with the same complete inputs are copied
+    instead of computed (docs/cli.md, --reuse)."""
     log = sys.stderr if log is None else log
     spec, store = check_inputs(spec_path, store, scheduler, workers, limits)
+    plan = plan_reuse(spec, reuse, store) if reuse is not None else None
     method = METHODS[spec.method]
     predicted = method.cost(spec, dict(zip(spec.grid, spec.shape, strict=True)))
     opened = choose_scheduler(scheduler, predicted)
@@ -218,6 +248,8 @@ def run_survey(
             f"{layout.n_blocks:,} blocks; {summary.resumed_blocks:,} already done; store {store}",
             file=log,
         )
+        if plan is not None:
+            print(describe(plan), file=log)
         if opened != scheduler:
             executor.description += (
                 f" (--scheduler auto: predicted {predicted:.2g} s of one core, "
@@ -231,7 +263,9 @@ def run_survey(
         # Workers may run elsewhere (another working directory, another host with a
         # shared file system): they get the absolute path.
         systems = pickle.dumps(spec.systems)
-        tasks = [(str(store.resolve()), spec.text, systems, layout.chunks, b) for b in pending]
+        tasks = [
+            (str(store.resolve()), spec.text, systems, layout.chunks, b, plan) for b in pending
+        ]
         bar = tqdm(
             total=spec.size,
             initial=spec.size - sum(layout.size(b) for b in pending),
@@ -252,14 +286,15 @@ def run_survey(
                 if before in position:
                     after[i] = position[before]
         for task, outcome in executor.results(run_block, tasks, after):
-            block = task[-1]
+            block = task[4]
             bar.update(layout.size(block))
             if isinstance(outcome, BaseException):  # worker lost beyond retries
                 summary.lost_blocks += 1
                 summary.messages.append(f"block {block}: lost: {outcome!r}")
                 continue
-            _, block_status, failed_points, message = outcome
+            _, block_status, failed_points, message, copied = outcome
             summary.computed_blocks += 1
+            summary.reused_points += copied
             summary.failed_points += failed_points
             if block_status == BLOCK_FAILED:
                 summary.failed_blocks += 1
@@ -283,6 +318,19 @@ def run_survey(
             "failed_points": summary.failed_points,
             "lost_blocks": summary.lost_blocks,
             "seconds": summary.seconds,
+            **(
+                {
+                    "reused": {
+                        "store": plan.store,
+                        "spec_name": plan.spec_name,
+                        "spec_hash": plan.spec_hash,
+                        "points": summary.reused_points,
+                        "reason": plan.reason,
+                    }
+                }
+                if plan is not None
+                else {}
+            ),
         },
     )
     return summary

@@ -1,0 +1,204 @@
+"""`survey run NEW --reuse OLD`: points whose complete inputs equal done points of OLD
+are copied, only the rest is computed, and the store equals a fresh run bit for bit
+(docs/cli.md, --reuse)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import zarr
+from engine_helpers import assert_same_store, run_here, write
+
+from survey.engine import methods
+from survey.engine.methods import POINT_FAILED
+from survey.engine.run import run_survey
+
+PERTURBATION = """\
+name = "{name}"
+method = "perturbation"
+system = "bahk2013-1"
+stiffness_model = "fourier"
+[parameters]
+damping_ratio = 0.03
+[grid]
+sun_tpm_start = {starts}
+sun_tpm_amount = {{ start = "0 um", stop = "{stop} um", num = {num} }}
+mode = [1, 2]
+"""
+
+
+def perturbation(tmp_path, name, stop=140, num=141, starts='["28 deg", "30 deg"]'):
+    text = PERTURBATION.format(name=name, stop=stop, num=num, starts=starts)
+    return write(tmp_path / f"{name}.toml", text)
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """Points each method evaluates in this process: {method name: points}."""
+    seen = {}
+    for cls in (methods.PerturbationMethod, methods.TimeDomainMethod):
+        original = cls.compute_group
+
+        def compute_group(self, spec, system, method_values, arrays, original=original):
+            shape = np.broadcast_shapes(*(np.shape(a) for a in arrays.values()))
+            seen[self.name] = seen.get(self.name, 0) + int(np.prod(shape))
+            return original(self, spec, system, method_values, arrays)
+
+        monkeypatch.setattr(cls, "compute_group", compute_group)
+    return seen
+
+
+def last_run(store) -> dict:
+    return json.loads(zarr.open_group(store, mode="r").attrs["runs"])[-1]
+
+
+def test_extending_the_amount_grid_computes_only_the_new_points(tmp_path, counted):
+    old = tmp_path / "old.zarr"
+    assert run_here(perturbation(tmp_path, "old"), old) == 0
+    # New amounts (141-200 um) and a new start (35 deg) around the old 0-140 um grid.
+    spec = perturbation(tmp_path, "new", 200, 201, '["28 deg", "30 deg", "35 deg"]')
+    counted.clear()
+    summary = run_survey(spec, tmp_path / "new.zarr", "synchronous", progress=False, reuse=old)
+    reused, total = 141 * 2 * 2, 201 * 3 * 2
+    assert summary.reused_points == reused
+    assert counted["perturbation"] == total - reused, "only the new points are computed"
+    assert last_run(tmp_path / "new.zarr")["reused"]["points"] == reused
+    assert last_run(tmp_path / "new.zarr")["reused"]["store"] == str(old.resolve())
+    counted.clear()
+    assert run_here(spec, tmp_path / "fresh.zarr") == 0
+    assert counted["perturbation"] == total
+    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")
+
+
+def test_a_grid_axis_may_become_a_fixed_value_and_systems_match_by_content(tmp_path):
+    """OLD surveys two torques over one system; NEW fixes one torque over two systems:
+    the points of system 1 at that torque are copied, system 2 is computed."""
+    old = write(
+        tmp_path / "old.toml",
+        PERTURBATION.format(name="old", stop=100, num=11, starts='["30 deg"]').replace(
+            "mode = [1, 2]", "mode = [1, 2]\ntorque = [400.0, 500.0]"
+        ),
+    )
+    assert run_here(old, tmp_path / "old.zarr") == 0
+    text = (
+        PERTURBATION.format(name="new", stop=100, num=11, starts='["30 deg"]')
+        .replace('system = "bahk2013-1"\n', "")
+        .replace("[grid]\n", '[grid]\nsystem = ["bahk2013-1", "bahk2013-2"]\n')
+        .replace("damping_ratio = 0.03", "damping_ratio = 0.03\ntorque = 500.0")
+    )
+    new = write(tmp_path / "new.toml", text)
+    summary = run_survey(
+        new, tmp_path / "new.zarr", "synchronous", progress=False, reuse=tmp_path / "old.zarr"
+    )
+    assert summary.reused_points == 11 * 2  # system 1, torque 500: every amount and mode
+    assert run_here(write(tmp_path / "fresh.toml", text), tmp_path / "fresh.zarr") == 0
+    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")
+
+
+def test_points_not_done_in_the_old_store_are_computed(tmp_path, counted):
+    """A failed point and a damaged chunk of OLD: those groups are computed again."""
+    old = tmp_path / "old.zarr"
+    assert run_here(perturbation(tmp_path, "old", 40, 5), old) == 0
+    group = zarr.open_group(old, mode="r+")
+    status = group["point_status"]
+    status[0, 2, 0] = POINT_FAILED  # start 28 deg, amount 20 um, mode 1
+    spec = perturbation(tmp_path, "new", 40, 5)
+    counted.clear()
+    summary = run_survey(spec, tmp_path / "new.zarr", "synchronous", progress=False, reuse=old)
+    # mode is the group axis: the group (mode 1) with a failed point is computed whole.
+    assert summary.reused_points == 2 * 5
+    assert counted["perturbation"] == 2 * 5
+    assert run_here(spec, tmp_path / "fresh.zarr") == 0
+    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")
+    # A damaged data chunk (its checksum fails): nothing is copied from it, it is computed.
+    chunk = next(p for p in (old / "sun_rotation_peak" / "c").rglob("*") if p.is_file())
+    chunk.write_bytes(bytes([chunk.read_bytes()[0] ^ 0xFF]) + chunk.read_bytes()[1:])
+    summary = run_survey(
+        spec, tmp_path / "again.zarr", "synchronous", progress=False, reuse=old, overwrite=True
+    )
+    assert summary.reused_points == 0 and summary.ok
+    assert_same_store(tmp_path / "again.zarr", tmp_path / "new.zarr")
+
+
+SWEEP = """\
+name = "{name}"
+method = "timedomain"
+system = "bahk2013-1"
+[parameters]
+cycles = 20
+record_cycles = 5
+segment_points = 4
+[grid]
+damping_ratio = {damping}
+mesh_frequency = {{ start = 2100.0, stop = 1700.0, num = {num} }}
+"""
+
+
+def test_time_domain_sweeps_are_reused_whole_and_only_with_the_same_history(tmp_path, counted):
+    old = tmp_path / "old.zarr"
+    assert (
+        run_here(
+            write(tmp_path / "o.toml", SWEEP.format(name="o", damping=[0.04, 0.05], num=10)), old
+        )
+        == 0
+    )
+    new = write(tmp_path / "n.toml", SWEEP.format(name="n", damping=[0.05, 0.06], num=10))
+    counted.clear()
+    summary = run_survey(new, tmp_path / "n.zarr", "synchronous", progress=False, reuse=old)
+    assert summary.reused_points == 10  # the 0.05 sweep, all three of its segments
+    assert counted["timedomain"] == 10
+    assert run_here(new, tmp_path / "fresh.zarr") == 0
+    assert_same_store(tmp_path / "n.zarr", tmp_path / "fresh.zarr")
+    # The same first frequencies in a sweep of another length: a different history.
+    longer = write(tmp_path / "l.toml", SWEEP.format(name="l", damping=[0.05], num=11))
+    summary = run_survey(longer, tmp_path / "l.zarr", "synchronous", progress=False, reuse=old)
+    assert summary.reused_points == 0
+    assert "no point has the same inputs" in last_run(tmp_path / "l.zarr")["reused"]["reason"]
+    # Cut into other segments (one block per sweep): the same history, reused.
+    uncut = SWEEP.format(name="u", damping=[0.05, 0.06], num=10).replace("= 4", "= 50")
+    uncut = write(tmp_path / "u.toml", uncut)
+    summary = run_survey(uncut, tmp_path / "u.zarr", "synchronous", progress=False, reuse=old)
+    assert summary.reused_points == 10
+    assert run_here(uncut, tmp_path / "u-fresh.zarr") == 0
+    assert_same_store(tmp_path / "u.zarr", tmp_path / "u-fresh.zarr")
+
+
+def test_reuse_on_the_local_dask_cluster(tmp_path):
+    """The plan travels with each task to worker processes."""
+    old = tmp_path / "old.zarr"
+    assert run_here(perturbation(tmp_path, "old", 40, 5), old) == 0
+    spec = perturbation(tmp_path, "new", 80, 9)
+    summary = run_survey(
+        spec, tmp_path / "new.zarr", "local", workers=2, progress=False, reuse=old
+    )
+    assert summary.reused_points == 5 * 2 * 2 and summary.ok
+    assert run_here(spec, tmp_path / "fresh.zarr") == 0
+    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")
+
+
+@pytest.mark.parametrize(
+    "target, expected",
+    [
+        ("missing.zarr", "does not exist: expected a store written by `survey run`"),
+        ("folder", "is not a complete gear-survey store"),
+        ("new.zarr", "is the store being written"),
+    ],
+)
+def test_a_bad_reuse_store_exits_2_and_writes_nothing(tmp_path, capsys, target, expected):
+    (tmp_path / "folder").mkdir()
+    spec = perturbation(tmp_path, "new", 40, 5)
+    assert run_here(spec, tmp_path / "new.zarr", "--reuse", str(tmp_path / target)) == 2
+    assert expected in capsys.readouterr().err
+    assert not (tmp_path / "new.zarr").exists()
+
+
+def test_another_method_reuses_nothing_and_says_why(tmp_path, capsys):
+    old = write(tmp_path / "m.toml", 'name = "m"\nmethod = "modes"\nsystem = "bahk2013-1"\n')
+    assert run_here(old, tmp_path / "m.zarr") == 0
+    spec = perturbation(tmp_path, "new", 40, 5)
+    assert run_here(spec, tmp_path / "new.zarr", "--reuse", str(tmp_path / "m.zarr")) == 0
+    err = capsys.readouterr().err
+    assert "nothing reusable (its method is 'modes', here 'perturbation')" in err
+    assert "0 points reused" in err
