@@ -1,81 +1,149 @@
-"""Robust sun relief: the amount and start roll angle minimising the worst weighted
-peak over modes, a torque range and a manufacturing tolerance box.
+"""Robust tip and root relief of the sun, the ring or both: the amounts and start roll
+angles minimising the worst weighted peak over modes, a torque range and a
+manufacturing tolerance box.
 
-For a fixed start the peak of mode i at torque T is g_i |p_i(T) + A s_i| (Eq. 29,
-g_i = weight x coordinate / (w_i^2 zeta)); each is convex in A, so their maximum
-is convex in A and, with p_i affine in T (x_s is linear in the load, Eq. 24), its
-worst torque is an end of the range and its worst amount error an end of the
-tolerance interval. The minimax over A is exact: by the optimality condition of
-a convex minimax in one variable (0 in the convex hull of the active
-subgradients; Caratheodory's theorem in R^1 needs at most two of them, see Boyd &
-Vandenberghe, Convex Optimization, 2004, Sec. 4.4.2 and 6.1.1), the optimum is a
-minimiser of one piece, a crossing of two pieces (a quadratic in A) or a bound;
-every such candidate is evaluated and the best kept. The start tolerance is
-covered by the nominal start and its two tolerance ends (the shape enters
-non-linearly, so not exactly), and the start itself by a fine grid.
+For fixed starts the peak of mode i at torque T is g_i |p_i(T) + A_s s_i + A_r r_i|
+(Eq. 29, g_i = weight x coordinate / (w_i^2 zeta)); each is convex in the amounts,
+so their maximum is convex and, with p_i affine in T (x_s is linear in the load,
+Eq. 24), its worst torque is an end of the range and its worst amount error a
+corner of the tolerance box (each relieved amount +/- the tolerance). The start
+tolerance is covered by the nominal start and its two tolerance ends on each
+relieved gear (the shape enters non-linearly, so not exactly), and the starts
+themselves by a fine grid (sun starts x ring starts when both are relieved).
+
+One relief (sun or ring, the other gear as the system has it): the minimax over
+the amount is exact. By the optimality condition of a convex minimax in one
+variable (0 in the convex hull of the active subgradients; Caratheodory's theorem
+in R^1 needs at most two of them, see Boyd & Vandenberghe, Convex Optimization,
+2004, Sec. 4.4.2 and 6.1.1), the optimum is a minimiser of one piece, a crossing
+of two pieces (a quadratic in A) or a bound; every such candidate is evaluated and
+the best kept. With K pieces that is O(K^3) work per start.
+
+Both reliefs: F(a, b) = max_k |z_k + a u_k + b v_k| is jointly convex, so its
+partial minimum f(b) = min_a F(a, b) over the interval of a is convex in b
+(Boyd & Vandenberghe 2004, Sec. 3.2.5). f is minimised by a golden-section search
+over b (Kiefer 1953: on a unimodal function each evaluation keeps 0.618 of the
+bracket), to a bracket of TOLERANCE times the width of b's interval, and the
+inner minimum over a by bisection on a subgradient (that of the largest piece; a
+positive one puts the minimiser below), to (high - low) 2^-HALVINGS. The
+enumeration of the one-relief case would cost O(K^3) for each of the
+GOLDEN_STEPS inner problems, with K up to 144 pieces (2 modes x 2 torques x 3 x 3
+start errors x 4 amount corners); the bisection costs O(K) per halving, so a
+grid of n_s x n_r starts costs about GOLDEN_STEPS x HALVINGS x n_s n_r K complex
+multiply-adds (61 x 61 starts with 144 pieces: 1.3e9). The reported worst case
+is that of the design returned, evaluated on every piece, so it is exact for that
+design; its distance to the true minimum is within the brackets.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .parameters import GearSystem
+from .parameters import GearSystem, ParameterError
 from .perturbation import PEAK_OUTPUTS, PerturbationSolution
 from .relief_optimum import RELIEF_FLOOR
+from .stiffness import MESHES
 
-__all__ = ["RobustDesign", "robust_sun_relief"]
+__all__ = ["RELIEFS", "RobustDesign", "robust_relief"]
+
+# The relieved gears of each relief choice.
+RELIEFS = {"sun": ("sun",), "ring": ("ring",), "both": ("sun", "ring")}
+DEFAULT_BOUNDS = (0.0, 200e-6)  # nominal amount searched [m]
+_AMOUNT_STEP = 1e-8  # sampling of the band along each amount [m]
+HALVINGS = 48  # inner bisection: the minimiser to 2^-48 of its interval
+TOLERANCE = 1e-10  # outer golden section: the minimiser to this fraction of its interval
+_PHI = (math.sqrt(5) - 1) / 2
+GOLDEN_STEPS = math.ceil(math.log(TOLERANCE) / math.log(_PHI))
 
 
 @dataclass(frozen=True)
 class RobustDesign:
-    """The robust sun relief and its near-optimal band.
+    """The robust relief of the gears of `relief` and its near-optimal band.
 
-    amount [m], start [rad]: the recommended design; worst [m]: its worst weighted
-    objective over the box; unmodified_worst [m]: the same for no relief;
-    starts [rad], amounts [m], worst_by_start [m]: the minimax amount and its worst
-    case at each start of the grid; amount_band: (low, high) of the amounts at the
-    recommended start, start_band: of the starts (each with its own minimax amount),
-    whose worst case is within `band` of the best [m], [rad]; curve_amounts,
-    curve_worst: the worst case along the amount at the recommended start; grid_*:
-    the best design of the equivalent grid (amounts at `grid_step` times the starts)
-    judged by the same worst case (NaN without a grid_step).
+    Every dict is keyed by relieved gear ("sun", "ring"). amount [m], start [rad]:
+    the recommended design; worst [m]: its worst weighted objective over the box;
+    unmodified_worst [m]: the same with the relieved amounts 0; starts [rad]: the
+    start grid of each gear; amounts [m], worst_by_start [m]: the minimax amounts
+    and their worst case at each start of the grid (one axis per relieved gear, in
+    the order of RELIEFS[relief]); amount_band: (low, high) of each amount at the
+    recommended starts, start_band: of each start, whose worst case (the other
+    variables at their minimax values) is within `band` of the best [m], [rad];
+    curve_amounts, curve_worst: that worst case along each amount at the
+    recommended starts [m]; grid_*: the best design of the equivalent grid
+    (amounts at `grid_step`: for one relief times the start grid, for both a 2-D
+    grid of amounts at the recommended starts) judged by the same worst case
+    (empty and NaN without a grid_step).
     """
 
-    amount: float
-    start: float
+    relief: str
+    amount: dict
+    start: dict
     worst: float
     unmodified_worst: float
-    starts: np.ndarray
-    amounts: np.ndarray
+    starts: dict
+    amounts: dict
     worst_by_start: np.ndarray
-    amount_band: tuple[float, float]
-    start_band: tuple[float, float]
-    curve_amounts: np.ndarray | None = None  # amounts sampled at the recommended start [m]
-    curve_worst: np.ndarray | None = None  # the worst case at each of them [m]
-    grid_amount: float = float("nan")  # best point of the equivalent grid [m]
-    grid_start: float = float("nan")  # [rad]
+    amount_band: dict
+    start_band: dict
+    curve_amounts: dict = field(default_factory=dict)
+    curve_worst: dict = field(default_factory=dict)
+    grid_amount: dict = field(default_factory=dict)  # best point of the equivalent grid [m]
+    grid_start: dict = field(default_factory=dict)  # [rad]
     grid_worst: float = float("nan")  # its worst case [m]
 
+    @property
+    def meshes(self) -> tuple:
+        """The relieved gears, in grid-axis order."""
+        return RELIEFS[self.relief]
 
-def _pieces(solutions, weights, objective, starts, tolerance_amount, tolerance_start):
-    """(z, u) [m, 1]: the worst-case pieces |z + A u| along a last axis, per start."""
-    zs, us = [], []
+
+def _ends(tolerance: float, centre: bool) -> tuple:
+    """The errors covering +/- tolerance: its ends (and 0 when `centre`); (0,) for none."""
+    if tolerance == 0:
+        return (0.0,)
+    return (-tolerance, 0.0, tolerance) if centre else (-tolerance, tolerance)
+
+
+def _pieces(solutions, weights, objective, starts, tolerance_amount, tolerance_start, held=None):
+    """(z, {gear: u}) [m, 1]: the worst-case pieces |z + sum_g A_g u_g| along a last
+    axis, for the relieved gears of `starts` ({gear: start grid [rad]}, grids that
+    broadcast together); the other gear keeps the system's relief, or the amount
+    [m] `held` gives it."""
+    held = held or {}
+    designed = [m for m in MESHES if m in starts]
+    zs, us = [], {m: [] for m in designed}
     for (solution, zeta), weight in zip(solutions, weights, strict=True):
+        system = solution.system
         g = weight * solution.coordinates[objective] / (solution.omega**2 * zeta)
-        for offset in (-tolerance_start, 0.0, tolerance_start):
+        fixed = {
+            m: held.get(m, getattr(system, f"{m}_tpm_amount")) for m in MESHES if m not in starts
+        }
+        # a relieved gear keeps the "with TPM" stiffness (every made amount is > 0)
+        flags = [m in starts or fixed[m] > 0 for m in MESHES]
+        shifts = [_ends(tolerance_start, True) if m in starts else (0.0,) for m in MESHES]
+        for shift in itertools.product(*shifts):
             shapes = {
-                "sun": solution.shape_excitation(starts + offset, "sun"),
-                "ring": solution.shape_excitation(solution.system.ring_tpm_start, "ring"),
+                m: solution.shape_excitation(
+                    (starts[m] if m in starts else getattr(system, f"{m}_tpm_start")) + d, m
+                )
+                for m, d in zip(MESHES, shift, strict=True)
             }
-            p, slopes = solution.affine(True, solution.system.ring_tpm_amount > 0, shapes)
-            q = p + solution.system.ring_tpm_amount * slopes["ring"]
-            for delta in (-tolerance_amount, tolerance_amount):
-                zs.append(g * (q + delta * slopes["sun"]))
-                us.append(g * slopes["sun"])
-    return np.stack(np.broadcast_arrays(*zs), -1), np.stack(np.broadcast_arrays(*us), -1)
+            p, slopes = solution.affine(*flags, shapes)
+            q = p + sum(fixed[m] * slopes[m] for m in fixed)
+            for errors in itertools.product(_ends(tolerance_amount, False), repeat=len(designed)):
+                zs.append(
+                    g * (q + sum(e * slopes[m] for e, m in zip(errors, designed, strict=True)))
+                )
+                for m in designed:
+                    us[m].append(g * slopes[m])
+    n = len(zs)
+    arrays = np.broadcast_arrays(*zs, *(x for m in designed for x in us[m]))
+    z = np.stack(arrays[:n], -1)
+    return z, {m: np.stack(arrays[n * (i + 1) : n * (i + 2)], -1) for i, m in enumerate(designed)}
 
 
 def _worst(z, u, a):
@@ -110,7 +178,63 @@ def _minimax(z, u, lo, hi):
     return pick, np.where(np.isinf(value), np.nan, value)
 
 
-def robust_sun_relief(
+def _bisect(w, u, lo, hi):
+    """argmin over x in [lo, hi] of max_k |w_k + x u_k| per leading index, and that
+    minimum: bisection on a subgradient (the derivative of the largest piece,
+    Re(r conj u) / |r|, positive when the minimiser lies below x) to (hi - lo)
+    2^-HALVINGS."""
+    u = np.broadcast_to(u, w.shape)
+    low = np.full(w.shape[:-1], float(lo))
+    high = np.full(w.shape[:-1], float(hi))
+    for _ in range(HALVINGS):
+        x = (low + high) / 2
+        r = w + x[..., None] * u
+        k = np.argmax(r.real**2 + r.imag**2, axis=-1)[..., None]
+        slope = np.real(np.take_along_axis(r, k, -1) * np.conj(np.take_along_axis(u, k, -1)))
+        rising = slope[..., 0] > 0
+        high = np.where(rising, x, high)
+        low = np.where(rising, low, x)
+    x = (low + high) / 2
+    return x, np.max(np.abs(w + x[..., None] * u), axis=-1)
+
+
+def _minimax_box(z, u, v, box_u, box_v):
+    """argmin (a, b) over box_u x box_v of max_k |z_k + a u_k + b v_k| per leading
+    index, and that minimum: golden section over b of the partial minimum over a
+    (convex, see the module notes), to TOLERANCE of box_v's width."""
+    lo = np.full(z.shape[:-1], float(box_v[0]))
+    hi = np.full(z.shape[:-1], float(box_v[1]))
+
+    def inner(b):
+        return _bisect(z + b[..., None] * v, u, *box_u)
+
+    x1, x2 = hi - _PHI * (hi - lo), lo + _PHI * (hi - lo)
+    (a1, f1), (a2, f2) = inner(x1), inner(x2)
+    for _ in range(GOLDEN_STEPS):
+        left = f1 <= f2  # the minimiser lies in [lo, x2]: x1 becomes the new x2
+        hi, lo = np.where(left, x2, hi), np.where(left, lo, x1)
+        kept = np.where(left, x1, x2), np.where(left, a1, a2), np.where(left, f1, f2)
+        new = np.where(left, hi - _PHI * (hi - lo), lo + _PHI * (hi - lo))
+        a_new, f_new = inner(new)
+        x1, a1, f1 = (np.where(left, n, k) for n, k in zip((new, a_new, f_new), kept, strict=True))
+        x2, a2, f2 = (np.where(left, k, n) for n, k in zip((new, a_new, f_new), kept, strict=True))
+    first = ~(f2 < f1)
+    return np.where(first, a1, a2), np.where(first, x1, x2), np.where(first, f1, f2)
+
+
+def _grid(lo, hi, step, floor):
+    """The equivalent grid's amounts lo + k step within [lo, hi] that are >= floor [m]."""
+    ladder = lo + step * np.arange(int(np.floor((hi - lo) / step * (1 + 1e-12))) + 1)
+    return ladder[ladder >= floor]
+
+
+def _band(values, inside, design):
+    """(low, high) of the values inside the band, the design's own value included."""
+    chosen = np.append(values[inside], design)
+    return float(chosen.min()), float(chosen.max())
+
+
+def robust_relief(
     system: GearSystem,
     starts,
     modes=(1, 2),
@@ -118,36 +242,63 @@ def robust_sun_relief(
     tolerance_amount: float = 0.0,
     tolerance_start: float = 0.0,
     weights=None,
-    bounds=(0.0, 200e-6),
+    bounds=None,
     band: float = 0.05,
     objective: str = "sun_rotation_peak",
     stiffness_model: str = "fourier",
     grid_step: float | None = None,
+    relief: str = "sun",
 ) -> RobustDesign:
-    """The sun relief minimising the worst weighted peak over modes, torques and tolerances.
+    """The relief minimising the worst weighted peak over modes, torques and tolerances.
 
     Parameters
     ----------
-    system : the gear system (its ring relief, damping and torque as given)
-    starts : relief start roll angles to consider [rad] (a fine grid)
+    system : the gear system (damping, torque and the relief of a gear not designed
+        as given)
+    starts : {gear: relief start roll angles [rad]} for each relieved gear (a fine
+        grid each), or one array when one gear is relieved
     modes : rotational modes to protect
     torque_range : (low, high) input torque [N m] (default: the system's torque)
-    tolerance_amount : manufacturing tolerance +/- on the amount [m]
-    tolerance_start : manufacturing tolerance +/- on the start roll angle [rad]
+    tolerance_amount : manufacturing tolerance +/- on each relieved amount [m]
+    tolerance_start : manufacturing tolerance +/- on each relieved start [rad]
     weights : weight of each mode [1] (default 1)
-    bounds : (low, high) of the nominal amount [m]
+    bounds : {gear: (low, high)} of the nominal amounts [m] (default 0 to 200 um)
     band : fraction above the best worst case that counts as near-optimal [1]
     objective : one of PEAK_OUTPUTS
     stiffness_model : "system", "fourier", "rectangular" or "constant"
     grid_step : amount step [m] of an equivalent grid (amounts low + k step that keep
-        every made part relieved, times `starts`) whose best point is also reported
+        every made part relieved) whose best point is also reported
+    relief : "sun", "ring" or "both" (RELIEFS)
 
     Returns
     -------
     RobustDesign; the unmodified gear's worst case is over modes and torques.
+
+    Notes
+    -----
+    Peaks of Eq. 29 with Xi_3 affine in the amounts (Eqs. 24-29); the minimax
+    methods and their tolerances are in the module notes.
     """
+    if relief not in RELIEFS:
+        raise ParameterError(f"relief = {relief!r} is unknown: expected one of {list(RELIEFS)}")
     if objective not in PEAK_OUTPUTS:
-        raise ValueError(f"objective {objective!r} is unknown: expected one of {PEAK_OUTPUTS}")
+        raise ParameterError(
+            f"objective = {objective!r} is unknown: expected one of {list(PEAK_OUTPUTS)}"
+        )
+    meshes = RELIEFS[relief]
+    if not isinstance(starts, dict):
+        if len(meshes) != 1:
+            raise ParameterError(
+                f"starts for relief = {relief!r}: expected {{gear: roll angles}} for "
+                f"each of {list(meshes)}"
+            )
+        starts = {meshes[0]: starts}
+    if set(starts) != set(meshes):
+        raise ParameterError(
+            f"starts for {sorted(starts)}: expected start roll angles for {list(meshes)}"
+        )
+    grids = {m: np.asarray(starts[m], dtype=float).ravel() for m in meshes}
+    bounds = {m: tuple((bounds or {}).get(m, DEFAULT_BOUNDS)) for m in meshes}
     torques = tuple(torque_range) if torque_range is not None else (system.torque,)
     weights = tuple(weights) if weights is not None else (1.0,) * len(modes)
     solutions = [
@@ -155,46 +306,106 @@ def robust_sun_relief(
         for m, t in itertools.product(modes, torques)
     ]
     per = [w for w, _ in itertools.product(weights, torques)]
-    starts = np.asarray(starts, dtype=float)
-    z, u = _pieces(solutions, per, objective, starts, tolerance_amount, tolerance_start)
+    # one grid axis per relieved gear, in the order of `meshes`
+    axes = {m: grids[m].reshape([-1 if j == i else 1 for j in range(len(meshes))])
+            for i, m in enumerate(meshes)}  # fmt: skip
+    z, u = _pieces(solutions, per, objective, axes, tolerance_amount, tolerance_start)
     # Every manufactured amount stays relieved: the "with TPM" stiffness holds throughout.
-    lo = max(bounds[0], tolerance_amount + RELIEF_FLOOR)
-    amounts, worst = _minimax(z, u, lo, bounds[1])
-    k = int(np.nanargmin(worst))
-    near = worst <= worst[k] * (1 + band)
-    # At the recommended start the worst case is convex in the amount: its sublevel
-    # set is an interval, found on a 0.01 um sampling.
-    fine = np.arange(lo, bounds[1] + 1e-8 / 2, 1e-8)
-    curve = _worst(z[k], u[k], fine)
-    inside = fine[curve <= worst[k] * (1 + band)]
+    box = {m: (max(bounds[m][0], tolerance_amount + RELIEF_FLOOR), bounds[m][1]) for m in meshes}
+    faces = {}  # {gear left unmodified: its pieces (z, {other gear: u})}
+    if len(meshes) == 1:
+        (mesh,) = meshes
+        found, worst = _minimax(z, u[mesh], *box[mesh])
+        amounts = {mesh: found}
+    else:
+        a, b, worst = _minimax_box(z, u["sun"], u["ring"], box["sun"], box["ring"])
+        amounts = {"sun": a, "ring": b}
+        # A gear whose bounds start at 0 may also stay unmodified (amount 0, the stiffness
+        # without relief, no tolerance): the best one-relief design of the other gear,
+        # at each of its starts, competes, so "both" is never worse than either alone.
+        for m, other in (("sun", "ring"), ("ring", "sun")):
+            if bounds[m][0] > 0:
+                continue
+            face = _pieces(
+                solutions, per, objective, {other: axes[other]}, tolerance_amount,
+                tolerance_start, held={m: 0.0},
+            )  # fmt: skip
+            found, alone = _minimax(face[0], face[1][other], *box[other])
+            faces[m] = face
+            better = (alone < worst) | (np.isnan(worst) & ~np.isnan(alone))
+            worst = np.where(better, alone, worst)
+            amounts[m] = np.where(better, 0.0, amounts[m])
+            amounts[other] = np.where(better, found, amounts[other])
+    k = np.unravel_index(np.nanargmin(worst), worst.shape)
+    level = worst[k] * (1 + band)
+    near = worst <= level
+    design = {m: float(amounts[m][k]) for m in meshes}
+    start = {m: float(grids[m][k[i]]) for i, m in enumerate(meshes)}
+    start_band = {
+        m: _band(grids[m], np.any(near, axis=tuple(j for j in range(near.ndim) if j != i)),
+                 start[m])
+        for i, m in enumerate(meshes)
+    }  # fmt: skip
+    # At the recommended starts the worst case is convex in the amounts, so the band of
+    # each amount (its sublevel set, the other amount at its best) is an interval,
+    # found on a 0.01 um sampling.
+    zk, uk = z[k], {m: u[m][k] for m in meshes}
+    curve_amounts, curve_worst, amount_band = {}, {}, {}
+    for m in meshes:
+        fine = np.arange(box[m][0], box[m][1] + _AMOUNT_STEP / 2, _AMOUNT_STEP)
+        others = [o for o in meshes if o != m]
+        if others:
+            (o,) = others
+            _, curve = _bisect(zk + fine[:, None] * uk[m], uk[o], *box[o])
+            if o in faces:  # the other gear unmodified
+                zf, uf = (np.broadcast_to(x, worst.shape + x.shape[-1:])[k] for x in
+                          (faces[o][0], faces[o][1][m]))  # fmt: skip
+                curve = np.fmin(curve, _worst(zf, uf, fine))
+        else:
+            curve = _worst(zk, uk[m], fine)
+        curve_amounts[m], curve_worst[m] = fine, curve
+        amount_band[m] = _band(fine, curve <= level, design[m])
     grid = {}
     if grid_step is not None:
-        amounts_grid = bounds[0] + grid_step * np.arange(
-            int(np.floor((bounds[1] - bounds[0]) / grid_step * (1 + 1e-12))) + 1
-        )
-        amounts_grid = amounts_grid[amounts_grid >= lo]
-        on_grid = _worst(z, u, np.broadcast_to(amounts_grid, (starts.size, amounts_grid.size)))
-        i, j = np.unravel_index(np.nanargmin(on_grid), on_grid.shape)
-        grid = {
-            "grid_amount": float(amounts_grid[j]),
-            "grid_start": float(starts[i]),
-            "grid_worst": float(on_grid[i, j]),
-        }
+        ladders = {m: _grid(*bounds[m], grid_step, box[m][0]) for m in meshes}
+        if len(meshes) == 1:
+            (mesh,) = meshes
+            ladder = ladders[mesh]
+            on_grid = _worst(z, u[mesh], np.broadcast_to(ladder, worst.shape + ladder.shape))
+            i, j = np.unravel_index(np.nanargmin(on_grid), on_grid.shape)
+            grid = {
+                "grid_amount": {mesh: float(ladder[j])},
+                "grid_start": {mesh: float(grids[mesh][i])},
+                "grid_worst": float(on_grid[i, j]),
+            }
+        else:  # a 2-D grid of amounts at the recommended starts
+            sun, ring = ladders["sun"], ladders["ring"]
+            w = zk + ring[:, None] * uk["ring"]  # (ring amounts, pieces)
+            on_grid = _worst(w, np.broadcast_to(uk["sun"], w.shape),
+                             np.broadcast_to(sun, (ring.size, sun.size)))  # fmt: skip
+            i, j = np.unravel_index(np.nanargmin(on_grid), on_grid.shape)
+            grid = {
+                "grid_amount": {"sun": float(sun[j]), "ring": float(ring[i])},
+                "grid_start": dict(start),
+                "grid_worst": float(on_grid[i, j]),
+            }
+    zero = {f"{m}_tpm_amount": 0.0 for m in meshes}
     unmodified = max(
-        float(s.peaks(zeta, sun_tpm_amount=0.0)[objective]) * w
+        float(s.peaks(zeta, **zero)[objective]) * w
         for (s, zeta), w in zip(solutions, per, strict=True)
     )
     return RobustDesign(
-        amount=float(amounts[k]),
-        start=float(starts[k]),
+        relief=relief,
+        amount=design,
+        start=start,
         worst=float(worst[k]),
         unmodified_worst=unmodified,
-        starts=starts,
+        starts=grids,
         amounts=amounts,
         worst_by_start=worst,
-        amount_band=(float(inside.min()), float(inside.max())),
-        start_band=(float(np.min(starts[near])), float(np.max(starts[near]))),
-        curve_amounts=fine,
-        curve_worst=curve,
+        amount_band=amount_band,
+        start_band=start_band,
+        curve_amounts=curve_amounts,
+        curve_worst=curve_worst,
         **grid,
     )
