@@ -1,4 +1,4 @@
-"""`survey design`: the robust sun relief of a spec's [design] table, against the
+"""`survey design`: the robust relief (sun, ring or both) of a spec's [design] table, against the
 unmodified gear and the best point of an equivalent grid, with its near-optimal
 band, checked by time-domain sweeps, written as design.md, figures and a small
 zarr store in its own folder (docs/spec.md).
@@ -13,15 +13,16 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..engine.design import DesignProblem, design_problem
+from ..engine.design import CHECK_DEFAULTS, DesignProblem, DesignTable, design_problem
 from ..engine.spec import Spec, SpecError, load_spec
 from ..gears import PerturbationSolution
-from ..gears.robust import RobustDesign, robust_sun_relief
+from ..gears.robust import RobustDesign, robust_relief
 from ..gears.schema import PARAMETERS
 from .design_check import check_designs
 
 __all__ = [
     "DesignResult",
+    "check_cases",
     "check_table",
     "default_folder",
     "design",
@@ -41,7 +42,7 @@ class DesignResult:
     spec: Spec
     problem: DesignProblem
     robust: RobustDesign
-    relief_length: float  # [mesh cycles of contact]
+    relief_length: dict  # {relieved gear: [mesh cycles of contact]}
     mode_peaks: xr.Dataset
     check: xr.Dataset | None
     folder: Path | None
@@ -65,8 +66,31 @@ def _folder(spec: Spec, out) -> Path:
     return folder
 
 
-def _mode_peaks(problem: DesignProblem, amount: float, start: float) -> xr.Dataset:
+def _relief(robust: RobustDesign, scale: float = 1.0) -> dict:
+    """{GearSystem field: value} of the design, each relieved amount times `scale`."""
+    out = {}
+    for m in robust.meshes:
+        out[f"{m}_tpm_amount"] = robust.amount[m] * scale
+        out[f"{m}_tpm_start"] = robust.start[m]
+    return out
+
+
+def check_cases(robust: RobustDesign, table: DesignTable) -> dict:
+    """The designs of the time-domain check, {case name: {GearSystem field: value}}:
+    the recommended relief, the unmodified gear (every relieved amount 0) and the
+    neighbours with every designed amount scaled by -/+ `neighbour` percent [m, rad]."""
+    percent = (table.check or CHECK_DEFAULTS)["neighbour"]
+    return {
+        "recommended": _relief(robust),
+        "unmodified": {f"{m}_tpm_amount": 0.0 for m in robust.meshes},
+        f"amount -{percent:g} %": _relief(robust, 1 - percent / 100),
+        f"amount +{percent:g} %": _relief(robust, 1 + percent / 100),
+    }
+
+
+def _mode_peaks(problem: DesignProblem, robust: RobustDesign) -> xr.Dataset:
     """Objective of each mode and torque for the design and the unmodified gear [m]."""
+    cases = check_cases(robust, problem.table)
     objective = problem.table.objective
     values = np.empty((2, len(problem.modes), len(problem.torques)))
     for j, mode in enumerate(problem.modes):
@@ -74,10 +98,8 @@ def _mode_peaks(problem: DesignProblem, amount: float, start: float) -> xr.Datas
             solution = PerturbationSolution(
                 problem.system.replace(torque=torque), problem.stiffness_model, mode
             )
-            for i, a in enumerate((amount, 0.0)):
-                values[i, j, k] = float(
-                    solution.peaks(sun_tpm_amount=a, sun_tpm_start=start)[objective]
-                )
+            for i, name in enumerate(("recommended", "unmodified")):
+                values[i, j, k] = float(solution.peaks(**cases[name])[objective])
     return xr.Dataset(
         {
             objective: (
@@ -101,7 +123,7 @@ def design(
     check: bool | None = None,
     workers: int | None = None,
 ) -> DesignResult:
-    """The robust sun relief of the spec's [design] table.
+    """The robust relief of the spec's [design] table.
 
     Parameters
     ----------
@@ -123,7 +145,7 @@ def design(
     folder = _folder(spec, out) if write else None
     problem = design_problem(spec)
     t = problem.table
-    robust = robust_sun_relief(
+    robust = robust_relief(
         problem.system,
         problem.starts,
         modes=problem.modes,
@@ -131,28 +153,33 @@ def design(
         tolerance_amount=t.tolerance_amount,
         tolerance_start=t.tolerance_start,
         weights=problem.weights,
-        bounds=t.amount_bounds,
+        bounds={m: t.bounds(m) for m in t.meshes},
         band=t.band,
         objective=t.objective,
         stiffness_model=problem.stiffness_model,
         grid_step=t.grid_step,
+        relief=t.relief,
     )
     checked = None
-    if (t.check if check is None else check) and t.check:
+    # The time-domain check covers the sun relief (check_cases gives the cases of
+    # every relief for the check stage that takes them).
+    if (t.check if check is None else check) and t.check and t.relief == "sun":
         n = t.check["neighbour"] / 100
         cases = {
-            "recommended": robust.amount,
+            "recommended": robust.amount["sun"],
             "unmodified": 0.0,
-            f"amount -{t.check['neighbour']:g} %": robust.amount * (1 - n),
-            f"amount +{t.check['neighbour']:g} %": robust.amount * (1 + n),
+            f"amount -{t.check['neighbour']:g} %": robust.amount["sun"] * (1 - n),
+            f"amount +{t.check['neighbour']:g} %": robust.amount["sun"] * (1 + n),
         }
-        checked = check_designs(problem, cases, robust.start, workers)
+        checked = check_designs(problem, cases, robust.start["sun"], workers)
     result = DesignResult(
         spec=spec,
         problem=problem,
         robust=robust,
-        relief_length=float(problem.system.relief_length("sun", robust.start)),
-        mode_peaks=_mode_peaks(problem, robust.amount, robust.start),
+        relief_length={
+            m: float(problem.system.relief_length(m, robust.start[m])) for m in robust.meshes
+        },
+        mode_peaks=_mode_peaks(problem, robust),
         check=checked,
         folder=folder,
     )
@@ -169,39 +196,62 @@ def _reduction(value, reference) -> str:
 
 
 def summary_table(result: DesignResult) -> str:
-    """The designer's table: recommended, equivalent grid best, unmodified (markdown)."""
-    r, t = result.robust, result.problem.table
-    lo, hi = r.amount_band
-    s_lo, s_hi = r.start_band
-    rows = [
-        "| design | sun relief amount [um] | start roll angle [deg] | relief length "
-        "[mesh cycles] | worst case [um] | reduction vs unmodified |",
-        "|---|---|---|---|---|---|",
-        f"| recommended | {r.amount / UM:.2f} (band {lo / UM:.2f} to {hi / UM:.2f}) "
-        f"| {r.start / DEG:.3f} (band {s_lo / DEG:.3f} to {s_hi / DEG:.3f}) "
-        f"| {result.relief_length:.3f} | {r.worst / UM:.4g} "
-        f"| {_reduction(r.worst, r.unmodified_worst)} |",
-    ]
+    """The designer's table: recommended, equivalent grid best, unmodified (markdown);
+    amount, start roll angle and relief length of each relieved gear."""
+    r, t, system = result.robust, result.problem.table, result.problem.system
+    header = "| design |"
+    for m in r.meshes:
+        header += (
+            f" {m} relief amount [um] | {m} start roll angle [deg] | {m} relief length "
+            "[mesh cycles] |"
+        )
+    header += " worst case [um] | reduction vs unmodified |"
+    rows = [header, "|---" * (3 + 3 * len(r.meshes)) + "|"]
+
+    def row(name, amounts, starts, worst, bands=False):
+        cells = [name]
+        for m in r.meshes:
+            if amounts[m] == 0:
+                cells += ["0 (unmodified)", "-", "-"]
+                continue
+            a, s = f"{amounts[m] / UM:.2f}", f"{starts[m] / DEG:.3f}"
+            if bands:
+                (lo, hi), (s_lo, s_hi) = r.amount_band[m], r.start_band[m]
+                a += f" (band {lo / UM:.2f} to {hi / UM:.2f})"
+                s += f" (band {s_lo / DEG:.3f} to {s_hi / DEG:.3f})"
+            cells += [a, s, f"{float(system.relief_length(m, starts[m])):.3f}"]
+        cells += [f"{worst / UM:.4g}", _reduction(worst, r.unmodified_worst)]
+        return "| " + " | ".join(cells) + " |"
+
+    rows.append(row("recommended", r.amount, r.start, r.worst, bands=True))
     if np.isfinite(r.grid_worst):
+        shape = (
+            " x ".join(f"{r.starts[m].size} {m} starts" for m in r.meshes if len(r.meshes) == 1)
+            or "the recommended starts"
+        )
         rows.append(
-            f"| best of the equivalent grid ({t.grid_step / UM:g} um x "
-            f"{r.starts.size} starts) | {r.grid_amount / UM:.2f} | {r.grid_start / DEG:.3f} | "
-            f"{float(result.problem.system.relief_length('sun', r.grid_start)):.3f} | "
-            f"{r.grid_worst / UM:.4g} | {_reduction(r.grid_worst, r.unmodified_worst)} |"
+            row(
+                f"best of the equivalent grid ({t.grid_step / UM:g} um x {shape})",
+                r.grid_amount,
+                r.grid_start,
+                r.grid_worst,
+            )
         )
-    rows.append(f"| unmodified | 0 | - | - | {r.unmodified_worst / UM:.4g} | - |")
-    edges = [
-        name
+    rows.append(
+        "| unmodified |" + " 0 | - | - |" * len(r.meshes) + f" {r.unmodified_worst / UM:.4g} | - |"
+    )
+    edges = []
+    for m in r.meshes:
         for name, band, values in (
-            ("start", r.start_band, r.starts),
-            ("amount", r.amount_band, np.array(t.amount_bounds)),
-        )
-        if np.isclose(band[0], values.min()) or np.isclose(band[1], values.max())
-    ]
+            ("start", r.start_band[m], r.starts[m]),
+            ("amount", r.amount_band[m], np.array(t.bounds(m))),
+        ):
+            if np.isclose(band[0], values.min()) or np.isclose(band[1], values.max()):
+                edges.append(f"{m} {name}")
     if edges:  # the band goes on beyond what was searched
         rows.append(
             "\n(grid edge: the " + " and ".join(edges) + " band reaches the end of the "
-            "range searched; widen `starts` or `amount_bounds` to see all of it)"
+            "range searched; widen the starts or amount bounds of that gear to see all of it)"
         )
     return "\n".join(rows)
 
@@ -232,6 +282,13 @@ def check_table(check: xr.Dataset) -> str:
     return "\n".join(rows)
 
 
+_RELIEF_WORDS = {
+    "sun": "the sun relief (the ring as the system has it)",
+    "ring": "the ring relief (the sun as the system has it)",
+    "both": "the sun and ring reliefs together (either may stay unmodified)",
+}
+
+
 def _markdown(result: DesignResult, figures: list[str]) -> str:
     p, t, r = result.problem, result.problem.table, result.robust
     modes = ", ".join(
@@ -244,11 +301,16 @@ def _markdown(result: DesignResult, figures: list[str]) -> str:
         f"{p.system.damping_ratio:g}. Objective: worst weighted {t.objective} (Eq. 29) over "
         f"modes {modes} (weights {', '.join(f'{w:g}' for w in p.weights)}), torques "
         f"{', '.join(f'{x:g}' for x in p.torques)} N m, amount tolerance +/- "
-        f"{t.tolerance_amount / UM:g} um, start tolerance +/- {t.tolerance_start / DEG:g} deg; "
-        f"amounts {t.amount_bounds[0] / UM:g} to {t.amount_bounds[1] / UM:g} um, "
-        f"{r.starts.size} start roll angles {r.starts.min() / DEG:.3f} to "
-        f"{r.starts.max() / DEG:.3f} deg. Band: within {100 * t.band:g} % of the best worst "
-        "case.",
+        f"{t.tolerance_amount / UM:g} um, start tolerance +/- {t.tolerance_start / DEG:g} deg. "
+        f"Relief designed: {_RELIEF_WORDS[t.relief]}; "
+        + "; ".join(
+            f"{m} amounts {t.bounds(m)[0] / UM:g} to {t.bounds(m)[1] / UM:g} um, "
+            f"{r.starts[m].size} start roll angles {r.starts[m].min() / DEG:.3f} to "
+            f"{r.starts[m].max() / DEG:.3f} deg"
+            for m in r.meshes
+        )
+        + f". Band: within {100 * t.band:g} % of the best worst case (each variable's "
+        "interval, the others at their best).",
         "",
         summary_table(result),
         "",
@@ -271,6 +333,14 @@ def _markdown(result: DesignResult, figures: list[str]) -> str:
                 f"| {mode} | {torque:g} | {rec / UM:.4g} | {unm / UM:.4g} | "
                 f"{_reduction(rec, unm)} |"
             )
+    if result.check is None and t.check and t.relief != "sun":
+        lines += [
+            "",
+            "## Time-domain check",
+            "",
+            f"Not run for relief = {t.relief!r}: the time-domain check stage covers the sun "
+            "relief only in this version.",
+        ]
     if result.check is not None:
         c = result.check
         lines += [
@@ -290,46 +360,64 @@ def _markdown(result: DesignResult, figures: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _prefix(mesh: str) -> str:
+    """Name prefix of a gear's design attrs, as for the [design] keys ("" for the sun)."""
+    return "" if mesh == "sun" else f"{mesh}_"
+
+
 def objective_store(result: DesignResult) -> xr.Dataset:
-    """The robust objective over the start grid and along the amount (design.zarr)."""
+    """The robust objective over the start grid and along each amount (design.zarr)."""
     r = result.robust
     attrs = {
         "spec_text": result.spec.text,
         "spec_hash": result.spec.hash,
-        "recommended_sun_tpm_amount": r.amount,
-        "recommended_sun_tpm_start": r.start,
+        "relief": r.relief,
         "worst": r.worst,
         "unmodified_worst": r.unmodified_worst,
-        "grid_sun_tpm_amount": r.grid_amount,
-        "grid_sun_tpm_start": r.grid_start,
         "grid_worst": r.grid_worst,
-        "amount_band": list(r.amount_band),
-        "start_band": list(r.start_band),
-        "relief_length": result.relief_length,
     }
+    for m in r.meshes:
+        attrs[f"recommended_{m}_tpm_amount"] = r.amount[m]
+        attrs[f"recommended_{m}_tpm_start"] = r.start[m]
+        attrs[f"grid_{m}_tpm_amount"] = r.grid_amount.get(m, float("nan"))
+        attrs[f"grid_{m}_tpm_start"] = r.grid_start.get(m, float("nan"))
+        attrs[f"{_prefix(m)}amount_band"] = list(r.amount_band[m])
+        attrs[f"{_prefix(m)}start_band"] = list(r.start_band[m])
+        attrs[f"{_prefix(m)}relief_length"] = result.relief_length[m]
+    starts = tuple(f"{m}_tpm_start" for m in r.meshes)
+    data = {
+        "worst_case": (
+            starts,
+            r.worst_by_start,
+            {"units": "m", "long_name": "worst weighted objective, minimax amounts"},
+        )
+    }
+    for m in r.meshes:
+        data[f"minimax_{m}_tpm_amount"] = (
+            starts,
+            r.amounts[m],
+            {"units": "m", "long_name": f"{m} relief amount minimising the worst case"},
+        )
+        data["worst_case_by_amount" if m == "sun" else f"worst_case_by_{m}_amount"] = (
+            f"{m}_tpm_amount",
+            r.curve_worst[m],
+            {
+                "units": "m",
+                "long_name": f"worst weighted objective along the {m} amount at the "
+                "recommended starts (the other amount at its best)",
+            },
+        )
+    coords = {f"{m}_tpm_start": r.starts[m] for m in r.meshes}
+    coords.update({f"{m}_tpm_amount": r.curve_amounts[m] for m in r.meshes})
     return xr.Dataset(
-        {
-            "worst_case": (
-                "sun_tpm_start",
-                r.worst_by_start,
-                {"units": "m", "long_name": "worst weighted objective, minimax amount"},
-            ),
-            "minimax_sun_tpm_amount": (
-                "sun_tpm_start",
-                r.amounts,
-                {"units": "m", "long_name": "sun relief amount minimising the worst case"},
-            ),
-            "worst_case_by_amount": (
-                "sun_tpm_amount",
-                r.curve_worst,
-                {"units": "m", "long_name": "worst weighted objective at the recommended start"},
-            ),
-        },
+        data,
         coords={  # units and meaning as the parameter schema declares them
-            name: (name, values, {"units": PARAMETERS[name].unit,
-                                  "long_name": PARAMETERS[name].description})
-            for name, values in (("sun_tpm_start", r.starts),
-                                 ("sun_tpm_amount", r.curve_amounts))
+            name: (
+                name,
+                values,
+                {"units": PARAMETERS[name].unit, "long_name": PARAMETERS[name].description},
+            )
+            for name, values in coords.items()
         },  # fmt: skip
         attrs=attrs,
     )

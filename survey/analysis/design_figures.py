@@ -1,5 +1,6 @@
 """Figures of a relief design (`survey design`): the worst case over the start grid,
-along the amount at the recommended start, and the time-domain check sweeps."""
+along each relieved amount at the recommended starts, and the time-domain check
+sweeps."""
 
 from __future__ import annotations
 
@@ -18,41 +19,60 @@ def _title(result, what: str) -> str:
     p = result.problem
     return (
         f"{what}\nsystem {result.spec.system}, damping ratio {p.system.damping_ratio:g}, "
-        f"modes {', '.join(map(str, p.modes))}, torques "
+        f"{p.table.relief} relief, modes {', '.join(map(str, p.modes))}, torques "
         f"{', '.join(f'{t:g}' for t in p.torques)} N m"
     )
 
 
 def _by_start(result, ax) -> None:
+    """One relieved gear: the worst case and minimax amount along its starts; both: a
+    map of the worst case over sun start x ring start."""
     r = result.robust
-    ax.plot(r.starts / DEG, r.worst_by_start / UM, color="C0", label="recommended amount")
+    ylabel = f"worst {result.problem.table.objective} [um]"
+    if len(r.meshes) == 2:
+        sun, ring = r.starts["sun"] / DEG, r.starts["ring"] / DEG
+        mesh = ax.pcolormesh(ring, sun, r.worst_by_start / UM, shading="nearest", cmap="viridis")
+        ax.figure.colorbar(mesh, ax=ax, label=ylabel)
+        ax.plot(r.start["ring"] / DEG, r.start["sun"] / DEG, "o", color="w", mec="k",
+                label="recommended")  # fmt: skip
+        ax.set_xlabel("ring relief start roll angle [deg]")
+        ax.set_ylabel("sun relief start roll angle [deg]")
+        ax.legend(fontsize="small")
+        return
+    (m,) = r.meshes
+    ax.plot(r.starts[m] / DEG, r.worst_by_start / UM, color="C0", label="recommended amount")
     ax.axhline(r.unmodified_worst / UM, color="k", ls="--", label="unmodified")
-    ax.axvspan(*(np.array(r.start_band) / DEG), color="C0", alpha=0.15, label="band")
-    ax.plot(r.start / DEG, r.worst / UM, "o", color="C0")
+    ax.axvspan(*(np.array(r.start_band[m]) / DEG), color="C0", alpha=0.15, label="band")
+    ax.plot(r.start[m] / DEG, r.worst / UM, "o", color="C0")
     if np.isfinite(r.grid_worst):
         ax.plot(
-            r.grid_start / DEG,
+            r.grid_start[m] / DEG,
             r.grid_worst / UM,
             "s",
             color="C3",
             mfc="none",
             label="best of equivalent grid",
         )
-    ax.set_xlabel("sun relief start roll angle [deg]")
-    ax.set_ylabel(f"worst {result.problem.table.objective} [um]")
+    ax.set_xlabel(f"{m} relief start roll angle [deg]")
+    ax.set_ylabel(ylabel)
     twin = ax.twinx()
-    twin.plot(r.starts / DEG, r.amounts / UM, color="C1", lw=0.8)
-    twin.set_ylabel("minimax sun relief amount [um]", color="C1")
+    twin.plot(r.starts[m] / DEG, r.amounts[m] / UM, color="C1", lw=0.8)
+    twin.set_ylabel(f"minimax {m} relief amount [um]", color="C1")
     ax.legend(fontsize="small")
 
 
 def _by_amount(result, ax) -> None:
+    """The worst case along each relieved amount at the recommended starts (the other
+    amount at its best), with its band."""
     r = result.robust
-    ax.plot(r.curve_amounts / UM, r.curve_worst / UM, color="C0")
-    ax.axvspan(*(np.array(r.amount_band) / UM), color="C0", alpha=0.15, label="band")
+    for i, m in enumerate(r.meshes):
+        other = " (other amount at its best)" if len(r.meshes) == 2 else ""
+        ax.plot(r.curve_amounts[m] / UM, r.curve_worst[m] / UM, color=f"C{i}",
+                label=f"{m} amount, start {r.start[m] / DEG:.3f} deg{other}")  # fmt: skip
+        ax.axvspan(*(np.array(r.amount_band[m]) / UM), color=f"C{i}", alpha=0.15)
+        ax.plot(r.amount[m] / UM, r.worst / UM, "o", color=f"C{i}")
     ax.axhline(r.unmodified_worst / UM, color="k", ls="--", label="unmodified")
-    ax.plot(r.amount / UM, r.worst / UM, "o", color="C0", label="recommended")
-    ax.set_xlabel(f"sun relief amount [um] at start {r.start / DEG:.3f} deg")
+    ax.set_xlabel(f"{' or '.join(r.meshes)} relief amount [um] (shaded: band)")
     ax.set_ylabel(f"worst {result.problem.table.objective} [um]")
     ax.legend(fontsize="small")
 

@@ -15,6 +15,7 @@ from ..gears import PEAK_OUTPUTS, GearSystem, ParameterError
 from ..gears.kinematics import mesh_frequency
 from ..gears.modes import modes as modal_solution
 from ..gears.parameters import relief_length_valid
+from ..gears.robust import DEFAULT_BOUNDS, RELIEFS
 from ..gears.schema import RELIEF_AMOUNT_LIMIT
 from ..gears.units import to_si
 
@@ -34,7 +35,9 @@ _KEYS = {
     "relief",
     "objective",
     "amount_bounds",
+    "ring_amount_bounds",
     "starts",
+    "ring_starts",
     "grid_step",
     "check",
 }
@@ -44,6 +47,8 @@ _CHECK_KEYS = {"cycles", "record_cycles", "points", "span", "neighbour"}
 # are recorded; neighbours at +/- `neighbour` percent of the recommended amount.
 CHECK_DEFAULTS = {"cycles": 60, "record_cycles": 20, "points": 61, "span": 15.0, "neighbour": 20.0}
 _START_POINTS = 61  # default start grid: this many roll angles across the active profile
+# The keys of each relieved gear's amount bounds and start grid.
+_GEAR_KEYS = {"sun": ("amount_bounds", "starts"), "ring": ("ring_amount_bounds", "ring_starts")}
 
 
 @dataclass(frozen=True)
@@ -54,10 +59,11 @@ class DesignTable:
     (low, high) [Hz] (mesh order 1 resonance in the range) or by `input_speed` (low,
     high) [rad/s] of `input_member` with `fixed_member` held; torques [N m]: the
     torques to cover (() = the system's); tolerance_amount [m], tolerance_start
-    [rad]; weights [1] per mode (() = 1); band [1] (a fraction); relief: "sun";
-    amount_bounds (low, high) [m]; starts [rad] (() = across the active profile);
-    grid_step [m]: amount step of the equivalent grid; check: the time-domain
-    check settings, or {} for none.
+    [rad]; weights [1] per mode (() = 1); band [1] (a fraction); relief: "sun",
+    "ring" or "both" (the relieved gears); amount_bounds, ring_amount_bounds
+    (low, high) [m] of the sun and ring amounts; starts, ring_starts [rad] of the sun
+    and ring (() = across the gear's active profile); grid_step [m]: amount step of
+    the equivalent grid; check: the time-domain check settings, or {} for none.
     """
 
     modes: tuple = ()
@@ -72,10 +78,25 @@ class DesignTable:
     band: float = 0.05
     relief: str = "sun"
     objective: str = "sun_rotation_peak"
-    amount_bounds: tuple = (0.0, 200e-6)
+    amount_bounds: tuple = DEFAULT_BOUNDS
     starts: tuple = ()
+    ring_amount_bounds: tuple = DEFAULT_BOUNDS
+    ring_starts: tuple = ()
     grid_step: float = 1e-6
     check: dict = field(default_factory=lambda: dict(CHECK_DEFAULTS))
+
+    @property
+    def meshes(self) -> tuple:
+        """The relieved gears."""
+        return RELIEFS[self.relief]
+
+    def bounds(self, mesh: str) -> tuple:
+        """(low, high) of the nominal amount of `mesh` [m]."""
+        return self.amount_bounds if mesh == "sun" else self.ring_amount_bounds
+
+    def start_grid(self, mesh: str) -> tuple:
+        """The start roll angles [rad] given for `mesh` (() = the default grid)."""
+        return self.starts if mesh == "sun" else self.ring_starts
 
     def content(self) -> dict:
         """Plain values for the spec hash and the design store's attrs."""
@@ -196,6 +217,35 @@ def _modes(table):
     return tuple(modes), (), ()
 
 
+def _amount_bounds(table, key, tolerance):
+    """(low, high) [m] of `key` (default 0 to 200 um), above the amount tolerance."""
+    bounds = DEFAULT_BOUNDS
+    if key in table:
+        bounds = _pair(key, table[key], "m")
+        if bounds[1] > RELIEF_AMOUNT_LIMIT:
+            raise _error(key, table[key], f"amounts <= {RELIEF_AMOUNT_LIMIT * 1e6:g} um")
+    if bounds[1] <= tolerance + 1e-7:
+        raise _error(
+            key,
+            table.get(key, ["0 um", "200 um"]),
+            "an upper bound above the amount tolerance (every made part stays relieved)",
+        )
+    return bounds
+
+
+def _start_list(table, key):
+    """The start roll angles [rad] of `key`: a list or {start, stop, num} (() if absent)."""
+    if key not in table:
+        return ()
+    value = table[key]
+    if isinstance(value, dict) and set(value) == {"start", "stop", "num"}:
+        lo, hi = _pair(key, [value["start"], value["stop"]], "rad", low="")
+        return tuple(np.linspace(lo, hi, _count(f"{key}.num", value["num"], 1)))
+    if isinstance(value, list) and value:
+        return tuple(_quantity(key, v, "rad") for v in value)
+    raise _error(key, value, "a non-empty list of roll angles or {start, stop, num}")
+
+
 def parse_design(table, method: str, raw: dict) -> DesignTable | None:
     """Check the [design] table of a spec's TOML `raw` (None when there is none)."""
     if table is None:
@@ -254,46 +304,31 @@ def parse_design(table, method: str, raw: dict) -> DesignTable | None:
             raise _error("weights", weights, "numbers > 0")
         weights = tuple(float(w) for w in weights)
     relief = table.get("relief", "sun")
-    if relief != "sun":
-        raise _error(
-            "relief",
-            relief,
-            "'sun' (the robust design covers the sun relief only)",
-            "is not supported",
-        )
+    if not isinstance(relief, str) or relief not in RELIEFS:
+        raise _error("relief", relief, f"one of {list(RELIEFS)} (the relieved gears)")
     objective = table.get("objective", "sun_rotation_peak")
     if objective not in PEAK_OUTPUTS:
         raise _error("objective", objective, f"one of {list(PEAK_OUTPUTS)}", "is unknown")
-    bounds = (0.0, 200e-6)
-    if "amount_bounds" in table:
-        bounds = _pair("amount_bounds", table["amount_bounds"], "m")
-        if bounds[1] > RELIEF_AMOUNT_LIMIT:
-            raise _error(
-                "amount_bounds",
-                table["amount_bounds"],
-                f"amounts <= {RELIEF_AMOUNT_LIMIT * 1e6:g} um",
-            )
-    if bounds[1] <= tolerances["amount"] + 1e-7:
-        raise _error(
-            "amount_bounds",
-            table.get("amount_bounds", ["0 um", "200 um"]),
-            "an upper bound above the amount tolerance (every made part stays relieved)",
-        )
-    starts = ()
-    if "starts" in table:
-        value = table["starts"]
-        if isinstance(value, dict) and set(value) == {"start", "stop", "num"}:
-            lo, hi = _pair("starts", [value["start"], value["stop"]], "rad", low="")
-            starts = tuple(np.linspace(lo, hi, _count("starts.num", value["num"], 1)))
-        elif isinstance(value, list) and value:
-            starts = tuple(_quantity("starts", v, "rad") for v in value)
-        else:
-            raise _error("starts", value, "a non-empty list of roll angles or {start, stop, num}")
+    gear = {}
+    for mesh, (bounds_key, starts_key) in _GEAR_KEYS.items():
+        if mesh not in RELIEFS[relief]:
+            for key in (bounds_key, starts_key):
+                if key in table:
+                    raise _error(
+                        key,
+                        table[key],
+                        f"a relief that designs the {mesh} (relief = 'both' or '{mesh}')",
+                        f"does not apply to relief = {relief!r}",
+                    )
+            continue
+        gear[bounds_key] = _amount_bounds(table, bounds_key, tolerances["amount"])
+        gear[starts_key] = _start_list(table, starts_key)
     grid_step = 1e-6
     if "grid_step" in table:
         grid_step = _quantity("grid_step", table["grid_step"], "m")
-        if not 0 < grid_step <= bounds[1] - bounds[0]:
-            raise _error("grid_step", table["grid_step"], "a step > 0 within amount_bounds")
+        width = min(gear[_GEAR_KEYS[m][0]][1] - gear[_GEAR_KEYS[m][0]][0] for m in RELIEFS[relief])
+        if not 0 < grid_step <= width:
+            raise _error("grid_step", table["grid_step"], "a step > 0 within the amount bounds")
     return DesignTable(
         modes=modes,
         mesh_frequency=frequency,
@@ -306,8 +341,7 @@ def parse_design(table, method: str, raw: dict) -> DesignTable | None:
         band=_percent("band", table.get("band", 5.0)) / 100,
         relief=relief,
         objective=objective,
-        amount_bounds=bounds,
-        starts=starts,
+        **gear,
         grid_step=grid_step,
         check=_check(table.get("check", True)),
     )
@@ -316,7 +350,8 @@ def parse_design(table, method: str, raw: dict) -> DesignTable | None:
 @dataclass(frozen=True)
 class DesignProblem:
     """A design table made concrete for its system: the protected modes with their
-    natural frequencies [Hz] and weights [1], the torques [N m] and the start grid [rad]."""
+    natural frequencies [Hz] and weights [1], the torques [N m] and the start grid
+    [rad] of each relieved gear ({gear: roll angles})."""
 
     system: GearSystem
     stiffness_model: str
@@ -325,7 +360,7 @@ class DesignProblem:
     natural_frequencies: tuple
     weights: tuple
     torques: tuple
-    starts: np.ndarray
+    starts: dict
 
 
 def design_problem(spec) -> DesignProblem:
@@ -376,24 +411,7 @@ def design_problem(spec) -> DesignProblem:
                 f"mode numbers 1 to {len(rotational)} (rotational modes of {spec.system!r})",
                 "is out of range",
             )
-    if table.starts:
-        starts = np.asarray(table.starts)
-    else:  # across the active profile, without its ends (a relief of length 0 or c/2)
-        lo, hi = system.relief_start_range("sun")
-        tol = table.tolerance_start  # every made start on the profile too
-        starts = np.linspace(lo + tol, hi - tol, _START_POINTS + 2)[1:-1]
-    bad = ~relief_length_valid(
-        system.relief_length("sun", starts), system.relief_length_limit("sun")
-    )
-    if np.any(bad):
-        lo, hi = np.degrees(system.relief_start_range("sun"))
-        raise _error(
-            "starts",
-            f"{np.degrees(starts[np.argmax(bad)]):.4g} deg",
-            f"sun relief starts on the active profile, between {lo:.4g} and "
-            f"{hi:.4g} deg (ends excluded)",
-            "is off the profile",
-        )
+    starts = {m: _problem_starts(system, table, m) for m in table.meshes}
     return DesignProblem(
         system=system,
         stiffness_model=spec.stiffness_model,
@@ -404,3 +422,28 @@ def design_problem(spec) -> DesignProblem:
         torques=table.torques or (float(system.torque),),
         starts=starts,
     )
+
+
+def _problem_starts(system: GearSystem, table: DesignTable, mesh: str) -> np.ndarray:
+    """The start grid of `mesh` [rad]: as given, or across its active profile without
+    its ends (a relief of length 0 or c/2) and the start tolerance; SpecError for a
+    start off the profile."""
+    key = _GEAR_KEYS[mesh][1]
+    lo, hi = system.relief_start_range(mesh)
+    if table.start_grid(mesh):
+        starts = np.asarray(table.start_grid(mesh))
+    else:
+        tol = table.tolerance_start  # every made start on the profile too
+        starts = np.linspace(lo + tol, hi - tol, _START_POINTS + 2)[1:-1]
+    bad = ~relief_length_valid(
+        system.relief_length(mesh, starts), system.relief_length_limit(mesh)
+    )
+    if np.any(bad):
+        raise _error(
+            key,
+            f"{np.degrees(starts[np.argmax(bad)]):.4g} deg",
+            f"{mesh} relief starts on the active profile, between {np.degrees(lo):.4g} and "
+            f"{np.degrees(hi):.4g} deg (ends excluded)",
+            "is off the profile",
+        )
+    return starts
