@@ -19,7 +19,7 @@ def _title(result, what: str) -> str:
     p = result.problem
     return (
         f"{what}\nsystem {result.spec.system}, damping ratio {p.system.damping_ratio:g}, "
-        f"{p.table.relief} relief, modes {', '.join(map(str, p.modes))}, torques "
+        f"relief {p.table.relief}, modes {', '.join(map(str, p.modes))}, torques "
         f"{', '.join(f'{t:g}' for t in p.torques)} N m"
     )
 
