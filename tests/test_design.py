@@ -3,11 +3,14 @@ rebuilt by brute force from the perturbation peaks; its folder and store; bad in
 exits 2 with nothing written; and the time-domain check (nonlinear model) against
 the perturbation prediction for system 1, modes 1 and 2."""
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 import xarray as xr
 
-from survey.analysis.design import design
+from survey.analysis.design import check_cases, design
 from survey.cli import main
 from survey.gears import PerturbationSolution, preset
 
@@ -128,3 +131,143 @@ def test_time_domain_check_confirms_the_predicted_reduction(tmp_path, mode):
     # the sweep went through the resonance: its peak is inside, not at an end
     curve = c["sun_rotation_first_order"].sel(case="unmodified").values
     assert 0 < int(np.nanargmax(curve)) < curve.size - 1
+
+
+JOINT = """
+name = "{name}"
+method = "perturbation"
+system = "bahk2013-1"
+[parameters]
+damping_ratio = 0.05
+[design]
+relief = "{relief}"
+modes = [1, 2]
+torque_range = ["800 N*m", "1400 N*m"]
+tolerance = {{ amount = "2 um", start = "0.2 deg" }}
+starts = {{ start = "28 deg", stop = "34 deg", num = 5 }}
+ring_starts = {{ start = "24.9 deg", stop = "26.9 deg", num = 5 }}
+{extra}
+"""
+
+
+def _joint(tmp_path, relief="both", extra="", name="j"):
+    path = tmp_path / f"{name}.toml"
+    text = JOINT.format(name=name, relief=relief, extra=extra)
+    if relief == "ring":
+        text = text.replace('starts = { start = "28 deg", stop = "34 deg", num = 5 }\n', "")
+    path.write_text(text)
+    return path
+
+
+def _brute_joint(relief):
+    """Worst sun rotation peak [m] of a design {field: value}, by brute force over
+    modes, torque ends, amount tolerance ends and start tolerance ends and centre of
+    each relieved gear (fresh perturbation solutions)."""
+    system = preset("bahk2013-1").replace(damping_ratio=0.05)
+    gears = [m for m in ("sun", "ring") if f"{m}_tpm_amount" in relief]
+    worst = 0.0
+    for mode in (1, 2):
+        for torque in (800.0, 1400.0):
+            solution = PerturbationSolution(system.replace(torque=torque), "system", mode)
+            for da in (
+                np.array(np.meshgrid(*[[-2 * UM, 2 * UM]] * len(gears))).reshape(len(gears), -1).T
+            ):
+                for ds in np.array(np.meshgrid(*[np.radians([-0.2, 0, 0.2])] * len(gears))
+                                   ).reshape(len(gears), -1).T:  # fmt: skip
+                    given = {}
+                    for i, m in enumerate(gears):
+                        given[f"{m}_tpm_amount"] = relief[f"{m}_tpm_amount"] + da[i]
+                        given[f"{m}_tpm_start"] = relief[f"{m}_tpm_start"] + ds[i]
+                    worst = max(worst, float(solution.peaks(**given)["sun_rotation_peak"]))
+    return worst
+
+
+@pytest.mark.parametrize("relief", ["ring", "both"])
+def test_ring_and_joint_design_folders_rebuilt_by_brute_force(tmp_path, capsys, relief):
+    """The report names each relieved gear's amount, start and length, with its band,
+    the equivalent grid and the unmodified gear; the store's recommended design and
+    grid best have the worst cases a brute-force evaluation gives; the check is said
+    to cover the sun relief only."""
+    out = tmp_path / "out"
+    assert main(["design", str(_joint(tmp_path, relief)), "--out", str(out)]) == 0
+    table = capsys.readouterr().out
+    gears = ("ring",) if relief == "ring" else ("sun", "ring")
+    for m in gears:
+        assert f"{m} relief amount [um]" in table and f"{m} start roll angle [deg]" in table
+    assert "equivalent grid" in table and "unmodified" in table
+    if relief == "ring":
+        assert "sun relief amount" not in table
+    ds = xr.open_zarr(out / "design.zarr", consolidated=False)
+    for name in [*ds.data_vars, *ds.coords]:
+        assert ds[name].attrs["units"], name
+    a = ds.attrs
+    assert a["relief"] == relief
+    assert ds["worst_case"].dims == tuple(f"{m}_tpm_start" for m in gears)
+    own = {
+        f"{m}_tpm_{k}": a[f"recommended_{m}_tpm_{k}"] for m in gears for k in ("amount", "start")
+    }
+    grid = {f"{m}_tpm_{k}": a[f"grid_{m}_tpm_{k}"] for m in gears for k in ("amount", "start")}
+    assert a["worst"] == pytest.approx(_brute_joint(own), rel=1e-9)
+    assert a["grid_worst"] == pytest.approx(_brute_joint(grid), rel=1e-9)
+    assert a["worst"] <= a["grid_worst"] * (1 + 1e-12)
+    assert a["worst"] < a["unmodified_worst"]
+    text = (out / "design.md").read_text()
+    assert "covers the sun relief only" in text
+
+
+def test_check_cases_for_each_relief(tmp_path):
+    """The check designs: every designed amount and start at the recommended design,
+    all designed amounts 0 for the unmodified gear, and every designed amount scaled
+    by -/+ the neighbour percent (start unchanged)."""
+    spec = _joint(tmp_path, "both", extra="[design.check]\nneighbour = 10")
+    result = design(spec, write=False, check=False)
+    r = result.robust
+    cases = check_cases(r, result.problem.table)
+    assert list(cases) == ["recommended", "unmodified", "amount -10 %", "amount +10 %"]
+    for m in ("sun", "ring"):
+        assert cases["recommended"][f"{m}_tpm_amount"] == r.amount[m]
+        assert cases["recommended"][f"{m}_tpm_start"] == r.start[m]
+        assert cases["unmodified"][f"{m}_tpm_amount"] == 0.0
+        assert cases["amount -10 %"][f"{m}_tpm_amount"] == pytest.approx(0.9 * r.amount[m])
+        assert cases["amount +10 %"][f"{m}_tpm_amount"] == pytest.approx(1.1 * r.amount[m])
+        assert cases["amount +10 %"][f"{m}_tpm_start"] == r.start[m]
+    sun = design(_spec(tmp_path), write=False, check=False)
+    assert set(check_cases(sun.robust, sun.problem.table)["recommended"]) == {
+        "sun_tpm_amount",
+        "sun_tpm_start",
+    }
+    # every case is a valid system
+    for values in cases.values():
+        preset("bahk2013-1").replace(**values)
+
+
+@pytest.mark.parametrize(
+    "relief, extra, match",
+    [
+        ("both", 'ring_amount_bounds = ["5 um", "1 um"]', "ring_amount_bounds"),
+        ("both", 'ring_starts = ["40 deg"]', "ring_starts = '40 deg' is off the profile"),
+        ("both", "relief = 3", "relief"),
+        ("sun", 'ring_starts = ["25 deg"]', "does not apply to relief = 'sun'"),
+    ],
+)
+def test_bad_joint_keys_exit_2_and_write_nothing(tmp_path, capsys, relief, extra, match):
+    out = tmp_path / "out"
+    text = JOINT.format(name="b", relief=relief, extra=extra)
+    if extra.startswith("relief"):
+        text = text.replace(f'relief = "{relief}"\n', "")
+    if "ring_starts" in extra:  # in place of the template's
+        text = text.replace(
+            'ring_starts = { start = "24.9 deg", stop = "26.9 deg", num = 5 }\n', ""
+        )
+    path = tmp_path / "b.toml"
+    path.write_text(text)
+    assert main(["design", str(path), "--out", str(out)]) == 2
+    assert re.search(match, capsys.readouterr().err)
+    assert not out.exists()
+
+
+def test_joint_pipeline_runs(tmp_path):
+    """pipelines/design_joint_relief.toml runs through `survey design` (check off)."""
+    path = Path(__file__).parents[1] / "pipelines" / "design_joint_relief.toml"
+    assert main(["design", str(path), "--out", str(tmp_path / "p")]) == 0
+    assert (tmp_path / "p" / "design.md").is_file()

@@ -62,7 +62,30 @@ def test_modes_from_mesh_frequency_range_are_those_resonating_at_mesh_order_1():
     assert problem.torques == (preset("bahk2013-1").torque,)
     # default start grid: inside the sun's active profile, ends excluded
     lo_start, hi_start = preset("bahk2013-1").relief_start_range("sun")
-    assert lo_start < problem.starts.min() and problem.starts.max() < hi_start
+    assert set(problem.starts) == {"sun"}
+    assert lo_start < problem.starts["sun"].min() and problem.starts["sun"].max() < hi_start
+
+
+def test_ring_and_joint_relief_keys_are_normalised_with_ring_start_defaults():
+    """relief = "both" designs both gears: ring bounds and starts in SI, and the default
+    ring start grid inside the ring's active profile (an internal gear: its relief
+    starts above its tip roll angle), computed here from the system."""
+    spec = parse_spec(
+        BASE + 'modes = [1, 2]\nrelief = "both"\nring_amount_bounds = ["1 um", "80 um"]\n'
+        'tolerance = { start = "0.1 deg" }\n'
+    )
+    d = spec.design
+    assert d.meshes == ("sun", "ring")
+    assert d.ring_amount_bounds == pytest.approx((1e-6, 80e-6))
+    assert d.bounds("sun") == pytest.approx((0.0, 200e-6))
+    problem = design_problem(spec)
+    lo, hi = preset("bahk2013-1").relief_start_range("ring")
+    ring = problem.starts["ring"]
+    assert lo + np.radians(0.1) <= ring.min() and ring.max() <= hi - np.radians(0.1) + 1e-12
+    assert ring.size == 61 and problem.starts["sun"].size == 61
+    one = parse_spec(BASE + 'modes = [1]\nrelief = "ring"\nring_starts = ["25 deg", "26 deg"]\n')
+    assert design_problem(one).starts["ring"] == pytest.approx(np.radians([25.0, 26.0]))
+    assert set(design_problem(one).starts) == {"ring"}
 
 
 @pytest.mark.parametrize(
@@ -83,7 +106,38 @@ def test_modes_from_mesh_frequency_range_are_those_resonating_at_mesh_order_1():
         ("modes = [1]\nweights = [0]\n", r"weights = \[0\].*> 0"),
         ("modes = [1]\nband = 0\n", r"band = 0 is invalid.*percentage"),
         ("modes = [1]\nband = 150\n", r"band = 150.*<= 100"),
-        ('modes = [1]\nrelief = "ring"\n', r"relief = 'ring' is not supported.*'sun'"),
+        (
+            'modes = [1]\nrelief = "planet"\n',
+            r"relief = 'planet' is invalid.*'sun', 'ring', 'both'",
+        ),
+        ("modes = [1]\nrelief = 1\n", r"relief = 1 is invalid"),
+        (
+            'modes = [1]\nring_amount_bounds = ["0 um", "50 um"]\n',
+            r"ring_amount_bounds = .* does not apply to relief = 'sun'.*'both' or 'ring'",
+        ),
+        (
+            'modes = [1]\nrelief = "ring"\nstarts = ["30 deg"]\n',
+            r"starts = \['30 deg'\] does not apply to relief = 'ring'.*'both' or 'sun'",
+        ),
+        (
+            'modes = [1]\nrelief = "ring"\namount_bounds = ["0 um", "50 um"]\n',
+            r"amount_bounds = .* does not apply to relief = 'ring'",
+        ),
+        (
+            'modes = [1]\nrelief = "both"\nring_amount_bounds = ["0 um", "2 mm"]\n',
+            r"ring_amount_bounds.*<= 1000 um",
+        ),
+        (
+            'modes = [1]\nrelief = "both"\ntolerance = { amount = "5 um" }\n'
+            'ring_amount_bounds = ["0 um", "4 um"]\n',
+            r"ring_amount_bounds = .*above the amount tolerance",
+        ),
+        ('modes = [1]\nrelief = "ring"\nring_starts = 3\n', r"ring_starts = 3 is invalid"),
+        (
+            'modes = [1]\nrelief = "both"\nring_amount_bounds = ["0 um", "5 um"]\n'
+            'grid_step = "10 um"\n',
+            r"grid_step = '10 um'.*within the amount bounds",
+        ),
         ('modes = [1]\nobjective = "noise"\n', r"objective = 'noise' is unknown"),
         ('modes = [1]\namount_bounds = ["0 um", "2 mm"]\n', r"amount_bounds.*<= 1000 um"),
         ('modes = [1]\ngrid_step = "0 um"\n', r"grid_step = '0 um'.*> 0"),
@@ -104,6 +158,10 @@ def test_bad_design_values_name_key_value_and_expectation(extra, match):
         ("modes = [9]\n", r"modes = \[9\] is out of range: expected mode numbers 1 to \d"),
         ('mesh_frequency = ["100 Hz", "200 Hz"]\n', r"holds no rotational mode.*Hz"),
         ('modes = [1]\nstarts = ["10 deg"]\n', r"starts = '10 deg' is off the profile"),
+        (
+            'modes = [1]\nrelief = "ring"\nring_starts = ["30 deg"]\n',
+            r"ring_starts = '30 deg' is off the profile.*ring relief starts",
+        ),
     ],
 )
 def test_design_against_the_system(extra, match):
