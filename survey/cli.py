@@ -115,14 +115,33 @@ def _parser() -> argparse.ArgumentParser:
         "--markdown", action="store_true", help="the reference page (docs/parameters.md)"
     )
     design = sub.add_parser(
-        "design", help="the robust relief of a spec's [design] table, checked in time domain"
+        "design",
+        help="the robust relief of a spec's [design] table, checked in time domain",
+        description="The robust relief of a spec's [design] table, then its time-domain "
+        "check: one survey per protected mode (the recommended design, the unmodified gear "
+        "and the neighbours swept down through the mode, in chained segments) run on "
+        "--scheduler into the group check/mode<N> of <out>/design.zarr. Re-running the "
+        "same command keeps a design store of the same spec and computes only the check's "
+        "unfinished segments; a store of another spec is refused unless --overwrite.",
     )
     design.add_argument("spec", help="spec with a [design] table (docs/spec.md)")
     design.add_argument("--out", help="folder (default store/<name>.design)")
     design.add_argument(
         "--no-check", action="store_true", help="skip the time-domain check sweeps"
     )
-    design.add_argument("--workers", type=int, help="threads of the time-domain check")
+    design.add_argument(
+        "--scheduler",
+        default="auto",
+        help="where the check runs, as for `survey run` (default auto: in this process when "
+        "predicted under 2 s of one core, else a local Dask cluster)",
+    )
+    design.add_argument(
+        "--workers", type=int, help="worker processes, threads or jobs of the check (default 2)"
+    )
+    design.add_argument(
+        "--overwrite", action="store_true", help="replace a design made from another spec"
+    )
+    design.add_argument("--no-progress", action="store_true", help="no progress bar")
     report = sub.add_parser("report", help="PNGs and a markdown summary of optima")
     report.add_argument("store", help="zarr store path")
     report.add_argument("--out", help="folder (default: <store>.report beside the store)")
@@ -443,20 +462,35 @@ def _design(args) -> int:
     from .analysis.design import check_table, design, summary_table
 
     try:
-        if args.workers is not None and args.workers < 1:
-            raise SpecError(f"--workers {args.workers!r} is invalid: expected an integer >= 1")
         result = design(
-            args.spec, out=args.out, check=False if args.no_check else None, workers=args.workers
+            args.spec,
+            out=args.out,
+            check=False if args.no_check else None,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            overwrite=args.overwrite,
+            progress=not args.no_progress,
         )
-    except SpecError as err:
+    except (SpecError, StoreMismatch, StoreBusy) as err:
         print(f"survey: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(summary_table(result))
+    ok = True
     if result.check is not None:
         print()
         print(check_table(result.check))
+        for run in result.check.attrs["runs"]:
+            for message in run["messages"][:20]:
+                print(f"  {message}", file=sys.stderr)
+            print(
+                f"check mode {run['mode']}: {run['computed_blocks']:,} blocks computed, "
+                f"{run['resumed_blocks']:,} resumed; {run['failed_points']:,} points failed "
+                f"in the store; store {run['store']}",
+                file=sys.stderr,
+            )
+            ok = ok and run["ok"]
     print(f"design written to {result.folder}/design.md", file=sys.stderr)
-    return EXIT_OK
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def _limits(args) -> SizeLimits:

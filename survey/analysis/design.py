@@ -1,27 +1,36 @@
 """`survey design`: the robust sun relief of a spec's [design] table, against the
 unmodified gear and the best point of an equivalent grid, with its near-optimal
-band, checked by time-domain sweeps, written as design.md, figures and a small
-zarr store in its own folder (docs/spec.md).
+band, checked by time-domain sweeps (engine surveys in the design store's group
+`check`), written as design.md, figures and the store design.zarr in its own
+folder (docs/spec.md).
 """
 
 from __future__ import annotations
 
+import contextlib
 import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
+import zarr
 
 from ..engine.design import DesignProblem, design_problem
+from ..engine.lock import StoreLock
+from ..engine.schedulers import check_scheduler
 from ..engine.spec import Spec, SpecError, load_spec
+from ..engine.store import StoreMismatch
 from ..gears import PerturbationSolution
 from ..gears.robust import RobustDesign, robust_sun_relief
 from ..gears.schema import PARAMETERS
-from .design_check import check_designs
+from .design_check import CHECK_GROUP, check_designs, check_executor, check_specs
 
 __all__ = [
+    "DESIGN_STORE",
     "DesignResult",
+    "check_cases",
     "check_table",
     "default_folder",
     "design",
@@ -30,6 +39,7 @@ __all__ = [
 ]
 
 UM, DEG = 1e-6, np.pi / 180
+DESIGN_STORE = "design.zarr"  # in the design folder, with the check in its group `check`
 
 
 @dataclass
@@ -53,10 +63,15 @@ def default_folder(spec: Spec) -> Path:
 
 
 def _folder(spec: Spec, out) -> Path:
-    """The output folder; SpecError for a non-empty folder that is not a design's."""
+    """The output folder; SpecError for a non-empty folder that is not a design's
+    (one holding the design store or only its lease, left by a killed run)."""
     folder = Path(out) if out is not None else default_folder(spec)
     if folder.exists() and (
-        not folder.is_dir() or (any(folder.iterdir()) and not (folder / "design.zarr").is_dir())
+        not folder.is_dir()
+        or (
+            not all(p.name.startswith(DESIGN_STORE) for p in folder.iterdir())
+            and not (folder / DESIGN_STORE).is_dir()
+        )
     ):
         raise SpecError(
             f"--out {str(folder)!r} exists and is not a design folder: expected a new or "
@@ -94,32 +109,66 @@ def _mode_peaks(problem: DesignProblem, amount: float, start: float) -> xr.Datas
     )
 
 
+def check_cases(robust: RobustDesign, table) -> dict:
+    """The designs the time-domain check sweeps, {case name: {GearSystem field: value}}:
+    the recommended sun relief, the unmodified gear and the neighbours at -/+
+    `neighbour` percent of the recommended amount (at the recommended start)."""
+    n = table.check["neighbour"]
+
+    def sun(amount):
+        return {"sun_tpm_amount": float(amount), "sun_tpm_start": float(robust.start)}
+
+    return {
+        "recommended": sun(robust.amount),
+        "unmodified": {"sun_tpm_amount": 0.0},
+        f"amount -{n:g} %": sun(robust.amount * (1 - n / 100)),
+        f"amount +{n:g} %": sun(robust.amount * (1 + n / 100)),
+    }
+
+
 def design(
     spec: Spec | str | Path,
     out=None,
     write: bool = True,
     check: bool | None = None,
     workers: int | None = None,
+    scheduler: str = "auto",
+    overwrite: bool = False,
+    progress: bool = False,
+    log=None,
 ) -> DesignResult:
-    """The robust sun relief of the spec's [design] table.
+    """The robust sun relief of the spec's [design] table, checked in the time domain.
 
     Parameters
     ----------
     spec : a Spec or the path of a spec file with a [design] table
     out : folder to write (default store/<name>.design)
-    write : write design.md, figures and design.zarr
+    write : write design.md, figures and design.zarr (else the check runs in a
+        temporary store)
     check : run the time-domain check (default: as the table says)
-    workers : threads for the time-domain check
+    workers, scheduler : where the check runs, as for `survey run` (default auto)
+    overwrite : replace a design store made from another spec
+    progress, log : progress bars and messages of the check (default stderr)
 
     Returns
     -------
-    DesignResult. SpecError (nothing written) for bad input.
+    DesignResult. The design is recomputed on every call (well under a second); an
+    existing design.zarr of the same spec is kept and its check resumed (only the
+    unfinished segments run). SpecError (nothing written) for bad input,
+    StoreMismatch for a design store of another spec without `overwrite`, StoreBusy
+    while another run writes it.
     """
+    log = sys.stderr if log is None else log
+    spec_folder = None if isinstance(spec, Spec) else Path(spec).parent
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     if spec.design is None:
         raise SpecError(
             f"spec {spec.name!r} has no [design] table: expected one (docs/spec.md, [design])"
         )
+    try:
+        check_scheduler(scheduler, workers)
+    except ValueError as err:
+        raise SpecError(str(err)) from None
     folder = _folder(spec, out) if write else None
     problem = design_problem(spec)
     t = problem.table
@@ -137,27 +186,42 @@ def design(
         stiffness_model=problem.stiffness_model,
         grid_step=t.grid_step,
     )
-    checked = None
-    if (t.check if check is None else check) and t.check:
-        n = t.check["neighbour"] / 100
-        cases = {
-            "recommended": robust.amount,
-            "unmodified": 0.0,
-            f"amount -{t.check['neighbour']:g} %": robust.amount * (1 - n),
-            f"amount +{t.check['neighbour']:g} %": robust.amount * (1 + n),
-        }
-        checked = check_designs(problem, cases, robust.start, workers)
+    cases = check_cases(robust, t) if t.check and check is not False else {}
+    specs = check_specs(problem, cases, spec_folder) if cases else {}
     result = DesignResult(
         spec=spec,
         problem=problem,
         robust=robust,
         relief_length=float(problem.system.relief_length("sun", robust.start)),
         mode_peaks=_mode_peaks(problem, robust.amount, robust.start),
-        check=checked,
+        check=None,
         folder=folder,
     )
-    if write:
-        _write(result, folder)
+    options = {"progress": progress, "log": log, "folder": spec_folder}
+    if not write:
+        if cases:
+            result.check = check_designs(problem, cases, workers, scheduler, **options)
+        return result
+    store = folder / DESIGN_STORE
+    with contextlib.ExitStack() as stack:
+        # as `survey run`: the scheduler starts before anything is written, the lease
+        # is taken before the store is examined
+        executor = None
+        if specs:
+            executor = stack.enter_context(check_executor(specs, scheduler, workers))
+        stack.enter_context(StoreLock(store, log=log))
+        if _design_is_stored(store, spec, overwrite):
+            print(f"{spec.name}: {store} holds this spec's design: kept", file=log)
+        else:
+            _clear(folder)
+            _write_design(result, store)
+        if cases:
+            result.check = check_designs(
+                problem, cases, workers, scheduler, store=store, executor=executor, **options
+            )
+            stored = result.check.drop_attrs(deep=False)
+            stored.to_zarr(store, group=CHECK_GROUP, mode="a", consolidated=False)
+        _write_report(result, folder)
     return result
 
 
@@ -326,24 +390,55 @@ def objective_store(result: DesignResult) -> xr.Dataset:
             ),
         },
         coords={  # units and meaning as the parameter schema declares them
-            name: (name, values, {"units": PARAMETERS[name].unit,
-                                  "long_name": PARAMETERS[name].description})
-            for name, values in (("sun_tpm_start", r.starts),
-                                 ("sun_tpm_amount", r.curve_amounts))
+            name: (
+                name,
+                values,
+                {"units": PARAMETERS[name].unit, "long_name": PARAMETERS[name].description},
+            )
+            for name, values in (("sun_tpm_start", r.starts), ("sun_tpm_amount", r.curve_amounts))
         },  # fmt: skip
         attrs=attrs,
     )
 
 
-def _write(result: DesignResult, folder: Path) -> None:
+def _design_is_stored(store: Path, spec: Spec, overwrite: bool) -> bool:
+    """Whether `store` holds this spec's design (kept, its check resumed). False when
+    it must be written: absent, unfinished (no `spec_hash`, the attr written last) or
+    `overwrite`; StoreMismatch when it holds another spec's design. Reads only."""
+    try:
+        found = zarr.open_group(store, mode="r").attrs.get("spec_hash")
+    except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
+        return False
+    if found is None or overwrite:
+        return False
+    if found != spec.hash:
+        raise StoreMismatch(
+            f"--out {str(store.parent)!r} holds the design of another spec (hash "
+            f"{found[:12]}, this spec {spec.hash[:12]}): expected the same spec to resume "
+            "its check, or --overwrite to replace it"
+        )
+    return True
+
+
+def _clear(folder: Path) -> None:
+    """Remove what `survey design` wrote into `folder` (the store, design.md, figures)."""
+    if (folder / DESIGN_STORE).exists():
+        shutil.rmtree(folder / DESIGN_STORE)
+    for path in [folder / "design.md", *folder.glob("design_*.png")]:
+        path.unlink(missing_ok=True)
+
+
+def _write_design(result: DesignResult, store: Path) -> None:
+    """The design store's root: the robust objective; `spec_hash` last, so that a
+    store without it is an unfinished one."""
+    data = objective_store(result)
+    spec_hash = data.attrs.pop("spec_hash")
+    data.to_zarr(store, mode="w", consolidated=False)
+    zarr.open_group(store, mode="r+").attrs["spec_hash"] = spec_hash
+
+
+def _write_report(result: DesignResult, folder: Path) -> None:
     from .design_figures import figures
 
-    folder.mkdir(parents=True, exist_ok=True)
-    store = folder / "design.zarr"
-    if store.exists():
-        shutil.rmtree(store)
-    objective_store(result).to_zarr(store, mode="w", consolidated=False)
-    if result.check is not None:
-        result.check.to_zarr(store, group="check", mode="w", consolidated=False)
     names = figures(result, folder)
     (folder / "design.md").write_text(_markdown(result, names), encoding="utf-8")

@@ -38,10 +38,12 @@ _KEYS = {
     "grid_step",
     "check",
 }
-_CHECK_KEYS = {"cycles", "record_cycles", "points", "span", "neighbour"}
+_CHECK_KEYS = {"cycles", "record_cycles", "points", "span", "neighbour", "segment_points"}
 # The time-domain check: a sweep of `points` mesh frequencies over +/- `span` percent
 # around each protected mode, `cycles` per point of which the last `record_cycles`
-# are recorded; neighbours at +/- `neighbour` percent of the recommended amount.
+# are recorded; neighbours at +/- `neighbour` percent of the recommended amount;
+# `segment_points` (only when given: the spec hash of other designs stays) cuts each
+# sweep into checkpointed segments of that many points (default: about 5 s of one core).
 CHECK_DEFAULTS = {"cycles": 60, "record_cycles": 20, "points": 61, "span": 15.0, "neighbour": 20.0}
 _START_POINTS = 61  # default start grid: this many roll angles across the active profile
 
@@ -163,6 +165,8 @@ def _check(value):
         raise _error("check.record_cycles", out["record_cycles"], f"<= cycles ({out['cycles']})")
     if "points" in value:
         out["points"] = _count("check.points", value["points"], 3)
+    if "segment_points" in value:
+        out["segment_points"] = _count("check.segment_points", value["segment_points"], 1)
     for key, high in (("span", 90.0), ("neighbour", 90.0)):
         if key in value:
             out[key] = _percent(f"check.{key}", value[key], high)
@@ -316,7 +320,8 @@ def parse_design(table, method: str, raw: dict) -> DesignTable | None:
 @dataclass(frozen=True)
 class DesignProblem:
     """A design table made concrete for its system: the protected modes with their
-    natural frequencies [Hz] and weights [1], the torques [N m] and the start grid [rad]."""
+    natural frequencies [Hz] and weights [1], the torques [N m], the start grid [rad]
+    and the spec."""
 
     system: GearSystem
     stiffness_model: str
@@ -326,6 +331,7 @@ class DesignProblem:
     weights: tuple
     torques: tuple
     starts: np.ndarray
+    spec: object = None  # the spec it was made from: the check carries its system over
 
 
 def design_problem(spec) -> DesignProblem:
@@ -403,4 +409,5 @@ def design_problem(spec) -> DesignProblem:
         weights=table.weights or (1.0,) * len(chosen),
         torques=table.torques or (float(system.torque),),
         starts=starts,
+        spec=spec,
     )

@@ -183,22 +183,28 @@ def run_survey(
     progress=True,
     log=None,
     limits=None,
+    executor=None,
 ) -> RunSummary:
-    """Run (or resume) the survey of `spec_path` (a spec file or a Spec); see docs/spec.md."""
+    """Run (or resume) the survey of `spec_path` (a spec file or a Spec); see docs/spec.md.
+
+    executor: an Executor already opened (`open_executor`) to run on, so that several
+    surveys share one scheduler; the caller closes it. `scheduler` is then only recorded.
+    """
     log = sys.stderr if log is None else log
     spec, store = check_inputs(spec_path, store, scheduler, workers, limits)
     method = METHODS[spec.method]
     predicted = method.cost(spec, dict(zip(spec.grid, spec.shape, strict=True)))
-    opened = choose_scheduler(scheduler, predicted)
+    opened = choose_scheduler(scheduler, predicted) if executor is None else scheduler
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     clock = time.perf_counter()
     with contextlib.ExitStack() as stack:
         # The scheduler starts before anything is written: a cluster that cannot start
         # (unreachable address, missing jobqueue settings) is bad input, store untouched.
-        try:
-            executor = stack.enter_context(open_executor(opened, workers))
-        except (ValueError, OSError, TimeoutError) as err:
-            raise SpecError(f"--scheduler {scheduler!r} could not be started: {err}") from None
+        if executor is None:
+            try:
+                executor = stack.enter_context(open_executor(opened, workers))
+            except (ValueError, OSError, TimeoutError) as err:
+                raise SpecError(f"--scheduler {scheduler!r} could not be started: {err}") from None
         # One writer per store: the lease is taken before the store is examined or written.
         stack.enter_context(StoreLock(store, job_ids=lambda: executor.job_ids, log=log))
         layout, resume = examine_store(spec, store, overwrite)

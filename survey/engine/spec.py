@@ -354,12 +354,21 @@ def _systems(raw: dict, axis, folder: Path | None) -> dict:
                 raise SpecError(
                     "key 'system' is given and [grid] system too: expected it in one place"
                 )
-            if not isinstance(axis, list) or not axis or not all(isinstance(a, str) for a in axis):
+            if (
+                not isinstance(axis, list)
+                or not axis
+                or not all(isinstance(a, str | dict) for a in axis)
+            ):
                 raise SpecError(
                     f"[grid] system = {axis!r} is invalid: expected a non-empty list of "
-                    "preset names or system-file paths"
+                    "preset names, system-file paths or inline system tables"
                 )
-            found = [system_definition(a, folder) for a in axis]
+            found = [
+                parse_system(a, f"[grid] system[{i}]", folder, origin="inline [grid] system")
+                if isinstance(a, dict)
+                else system_definition(a, folder)
+                for i, a in enumerate(axis)
+            ]
         elif isinstance(given, dict):
             found = [parse_system(given, "[system]", folder, origin="inline [system]")]
         elif isinstance(given, str):
@@ -382,7 +391,7 @@ def _systems(raw: dict, axis, folder: Path | None) -> dict:
     if duplicate is not None:
         raise SpecError(
             f"[grid] system names {duplicate!r} twice: expected distinct systems "
-            "(a system file's `name`, or its file name, labels it)"
+            "(a system file's or inline table's `name`, or a file's name, labels it)"
         )
     return dict(zip(names, found, strict=True))
 
