@@ -1,11 +1,19 @@
 """`survey design`: the recommended relief's worst case and the equivalent grid's best,
 rebuilt by brute force from the perturbation peaks; its folder and store; bad input
-exits 2 with nothing written; and the time-domain check (nonlinear model) against
-the perturbation prediction for system 1, modes 1 and 2."""
+exits 2 with nothing written; a design store of another spec refused; and the
+time-domain check (nonlinear model, engine surveys in the design store) against the
+perturbation prediction for system 1, modes 1 and 2, resumed after a kill and run on
+the local Dask cluster with the same result."""
+
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
 import xarray as xr
+import zarr
+from engine_helpers import assert_same_store, cli
 
 from survey.analysis.design import design
 from survey.cli import main
@@ -106,16 +114,17 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert sorted(p.name for p in other.iterdir()) == ["notes.txt"]
 
 
-CHECK = "[design.check]\npoints = 41\ncycles = 60\nrecord_cycles = 20"
+CHECK = "[design.check]\npoints = 41\ncycles = 60\nrecord_cycles = 20\nsegment_points = 10"
 
 
 @pytest.mark.parametrize("mode", [1, 2])
 def test_time_domain_check_confirms_the_predicted_reduction(tmp_path, mode):
     """Must show: the recommended design's time-domain peak is lower than the
     unmodified gear's by at least half the reduction the perturbation predicts;
-    the neighbours (+/- 20 % amount) are swept and reported beside it."""
+    the neighbours (+/- 20 % amount) are swept and reported beside it. The sweeps are
+    engine surveys in the design store, chained in segments of 10 points."""
     spec = _spec(tmp_path, name=f"m{mode}", modes=f"[{mode}]", extra=CHECK)
-    result = design(spec, out=tmp_path / "out")
+    result = design(spec, out=tmp_path / "out", scheduler="synchronous")
     c = result.check.sel(mode=mode)
     td, pert = c["timedomain_peak"], c["perturbation_peak"]
     predicted = float(pert.sel(case="unmodified") - pert.sel(case="recommended"))
@@ -128,3 +137,100 @@ def test_time_domain_check_confirms_the_predicted_reduction(tmp_path, mode):
     # the sweep went through the resonance: its peak is inside, not at an end
     curve = c["sun_rotation_first_order"].sel(case="unmodified").values
     assert 0 < int(np.nanargmax(curve)) < curve.size - 1
+    # the check group is an engine store: 4 cases x 5 chained segments, all done
+    group = tmp_path / "out" / "design.zarr" / "check" / f"mode{mode}"
+    with xr.open_zarr(group) as sweeps:
+        assert sweeps.sizes["block"] == 20 and bool((sweeps.block_status == 1).all())
+        assert list(sweeps.system.values) == list(c.case.values)
+        first = sweeps.sun_rotation_orders.sel(mesh_order=1).values
+        np.testing.assert_array_equal(first, c["sun_rotation_first_order"].values)
+    # the design store's check group holds the same table (read back, not recomputed)
+    with xr.open_zarr(
+        tmp_path / "out" / "design.zarr", group="check", consolidated=False
+    ) as stored:
+        np.testing.assert_array_equal(stored.timedomain_peak.values, td.values[:, None])
+
+
+KILL = "[design.check]\npoints = 29\ncycles = 40\nrecord_cycles = 10\nsegment_points = 8"
+
+
+def _design_args(spec, out, scheduler="synchronous"):
+    return ["design", spec, "--out", out, "--scheduler", scheduler, "--no-progress"]
+
+
+def test_killed_design_resumes_only_the_unfinished_check_segments(tmp_path):
+    """A kill during the check, then the same command: the design store is kept, only
+    the check's unfinished segments run, and the check store equals an uninterrupted
+    run's bit for bit."""
+    spec = _spec(tmp_path, name="k", modes="[1]", extra=KILL)
+    out = tmp_path / "killed"
+    group = out / "design.zarr" / "check" / "mode1"
+    run = subprocess.Popen(
+        [sys.executable, "-m", "survey.cli", *map(str, _design_args(spec, out))],
+        cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    deadline = time.time() + 240
+    while time.time() < deadline and run.poll() is None:
+        try:
+            done = int((zarr.open_group(group, mode="r")["block_status"][:] == 1).sum())
+        except Exception:  # noqa: BLE001 - the check store may not exist yet
+            done = 0
+        if done >= 3:
+            break
+        time.sleep(0.05)
+    run.kill()
+    run.wait()
+    status = zarr.open_group(group, mode="r")["block_status"][:]
+    finished = int((status == 1).sum())
+    assert status.size == 16 and 3 <= finished < status.size, "the kill must land in the check"
+    root = (out / "design.zarr" / "worst_case" / "zarr.json").stat().st_mtime_ns
+    again = cli(_design_args(spec, out), tmp_path, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "holds this spec's design: kept" in again.stderr
+    assert f"check mode 1: {status.size - finished} blocks computed, {finished} resumed" in (
+        again.stderr
+    )
+    assert (out / "design.zarr" / "worst_case" / "zarr.json").stat().st_mtime_ns == root
+    whole = tmp_path / "whole"
+    assert main([str(a) for a in _design_args(spec, whole)]) == 0
+    assert_same_store(group, whole / "design.zarr" / "check" / "mode1")
+    with (
+        xr.open_zarr(out / "design.zarr", group="check", consolidated=False) as a,
+        xr.open_zarr(whole / "design.zarr", group="check", consolidated=False) as b,
+    ):
+        xr.testing.assert_identical(a.load(), b.load())
+
+
+def test_a_design_store_of_another_spec_is_refused_unless_overwrite(tmp_path, capsys):
+    spec = _spec(tmp_path)
+    out = tmp_path / "out"
+    assert main(["design", str(spec), "--out", str(out)]) == 0
+    before = xr.open_zarr(out / "design.zarr", consolidated=False).attrs["spec_hash"]
+    spec.write_text(spec.read_text().replace("[design]", "[design]\nband = 10"))
+    capsys.readouterr()
+    assert main(["design", str(spec), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "another spec" in err and "--overwrite" in err and "Traceback" not in err
+    assert xr.open_zarr(out / "design.zarr", consolidated=False).attrs["spec_hash"] == before
+    assert main(["design", str(spec), "--out", str(out), "--overwrite"]) == 0
+    after = xr.open_zarr(out / "design.zarr", consolidated=False).attrs
+    assert after["spec_hash"] != before and "band = 10" in after["spec_text"]
+
+
+LOCAL = "[design.check]\npoints = 13\ncycles = 30\nrecord_cycles = 10\nsegment_points = 8"
+
+
+@pytest.mark.slow  # about 50 s on 2 loaded cores: a cluster start and two runs
+def test_the_check_on_the_local_dask_cluster_equals_the_one_in_process(tmp_path):
+    """--scheduler local --workers 2: the chained segments of every case and mode run on
+    two worker processes, and each check store equals the in-process one bit for bit."""
+    spec = _spec(tmp_path, name="local", modes="[1, 2]", extra=LOCAL)
+    outs = {s: tmp_path / s for s in ("local", "synchronous")}
+    for scheduler, out in outs.items():
+        result = cli([*_design_args(spec, out, scheduler), "--workers", "2"], tmp_path, 300)
+        assert result.returncode == 0, result.stderr
+        if scheduler == "local":
+            assert "local Dask cluster, 2 single-threaded worker processes" in result.stderr
+    for mode in (1, 2):
+        group = f"design.zarr/check/mode{mode}"
+        assert_same_store(outs["local"] / group, outs["synchronous"] / group)

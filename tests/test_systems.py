@@ -156,6 +156,27 @@ def test_each_slice_of_a_system_axis_equals_its_single_system_run(tmp_path, meth
                 assert_slice_equals(multi, single, label)
 
 
+def test_inline_systems_on_a_system_axis_equal_their_own_runs(tmp_path, capsys):
+    """`[grid] system` may hold inline tables (with `base`): each slice equals the run of
+    that table as the spec's inline [system]."""
+    light = '{ name = "light", base = "bahk2013-1", torque = "800 N*m" }'
+    grid = f'system = [{light}, "bahk2013-2"]\n'
+    assert run(_spec(tmp_path, "inline", "perturbation", "", grid), tmp_path / "i.zarr") == 0
+    single = _spec(
+        tmp_path, "light", "perturbation", '[system]\nbase = "bahk2013-1"\ntorque = "800 N*m"'
+    )
+    assert run(single, tmp_path / "light.zarr") == 0
+    with xr.open_zarr(tmp_path / "i.zarr") as multi, xr.open_zarr(tmp_path / "light.zarr") as one:
+        assert list(multi.system.values) == ["light", "bahk2013-2"]
+        assert float(multi.torque.sel(system="light")) == 800.0
+        assert_slice_equals(multi, one, "light")
+    capsys.readouterr()
+    bad = _spec(tmp_path, "bad", "perturbation", "", 'system = ["bahk2013-1", { teeth = 3 }]\n')
+    assert run(bad, tmp_path / "bad.zarr") == 2
+    assert "[grid] system: inline table 2: parameter 'teeth'" in capsys.readouterr().err
+    assert not (tmp_path / "bad.zarr").exists()
+
+
 def test_mode_missing_in_one_system_is_nan_with_a_point_status(tmp_path):
     """Unequally spaced planets couple rotation and translation in every mode (Lin &
     Parker 1999): that system has no rotational mode, system 1 has four."""

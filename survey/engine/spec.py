@@ -364,7 +364,7 @@ def _systems(raw: dict, axis, folder: Path | None) -> dict:
                     "preset names, system-file paths or inline system tables"
                 )
             found = [
-                parse_system(a, f"[grid] system[{i}]", folder, origin="inline [grid] system")
+                parse_system(a, f"inline table {i + 1}", folder, origin="inline [grid] system")
                 if isinstance(a, dict)
                 else system_definition(a, folder)
                 for i, a in enumerate(axis)
