@@ -152,7 +152,7 @@ def design(
 
     Returns
     -------
-    DesignResult. The design is recomputed on every call (well under a second); an
+    DesignResult. The design is recomputed on every call (about a second); an
     existing design.zarr of the same spec is kept and its check resumed (only the
     unfinished segments run). SpecError (nothing written) for bad input,
     StoreMismatch for a design store of another spec without `overwrite`, StoreBusy
@@ -349,6 +349,10 @@ def _markdown(result: DesignResult, figures: list[str]) -> str:
             "off-resonance response that the perturbation peak does not include).",
             "",
             check_table(c),
+            "",
+            "The sweeps are engine surveys in this design's store, one per mode: "
+            + ", ".join(f"`{DESIGN_STORE}/{CHECK_GROUP}/mode{m}`" for m in c["mode"].values)
+            + " (the designs along `system`; `survey status` and `survey verify` take them).",
         ]
     lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figures]
     return "\n".join(lines) + "\n"
