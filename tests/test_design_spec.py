@@ -39,7 +39,8 @@ def test_units_are_normalised_and_defaults_documented():
     assert d.grid_step == pytest.approx(0.5e-6)
     # every key of the table and of its check is documented in the contract
     doc = Path(__file__).parents[1].joinpath("docs", "spec.md").read_text()
-    for key in [*d.content(), "torque_range", "tolerance", "cycles", "span", "neighbour"]:
+    check = ["cycles", "span", "neighbour", "segment_points"]
+    for key in [*d.content(), "torque_range", "tolerance", *check]:
         if key not in ("torques", "tolerance_amount", "tolerance_start"):
             assert re.search(rf"`{key}\b", doc), key
 
@@ -91,6 +92,7 @@ def test_modes_from_mesh_frequency_range_are_those_resonating_at_mesh_order_1():
         ("modes = [1]\n[design.check]\ncycles = 10\nrecord_cycles = 20\n", r"record_cycles"),
         ("modes = [1]\n[design.check]\npoints = 2\n", r"check.points = 2.*>= 3"),
         ("modes = [1]\n[design.check]\nwidth = 2\n", r"check.width = 2 is unknown"),
+        ("modes = [1]\n[design.check]\nsegment_points = 0\n", r"check.segment_points = 0.*>= 1"),
     ],
 )
 def test_bad_design_values_name_key_value_and_expectation(extra, match):
@@ -132,6 +134,10 @@ def test_design_changes_the_hash_and_plain_specs_keep_theirs():
     two = parse_spec(BASE + "modes = [1, 2]\n")
     assert len({plain.hash, one.hash, two.hash}) == 3
     assert plain.design is None
+    # segment_points enters the check settings (and the hash) only when given
+    assert "segment_points" not in one.design.check
+    cut = parse_spec(BASE + "modes = [1]\n[design.check]\nsegment_points = 5\n")
+    assert cut.design.check["segment_points"] == 5 and cut.hash != one.hash
 
 
 def test_modes_from_an_input_speed_range_follow_the_planetary_kinematics():
