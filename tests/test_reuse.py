@@ -202,3 +202,26 @@ def test_another_method_reuses_nothing_and_says_why(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "nothing reusable (its method is 'modes', here 'perturbation')" in err
     assert "0 points reused" in err
+
+
+def test_survey_run_reuses_from_python(tmp_path, monkeypatch):
+    """survey.run(dict, reuse=OLD): the same copy, and run_summary says how many."""
+    import survey
+
+    monkeypatch.chdir(tmp_path)
+
+    def spec(num):
+        amounts = {"start": "0 um", "stop": f"{5 * (num - 1)} um", "num": num}
+        return {
+            "name": f"api{num}",
+            "method": "perturbation",
+            "system": "bahk2013-1",
+            "grid": {"sun_tpm_amount": amounts, "mode": [1, 2]},
+        }
+
+    survey.run(spec(29), progress=False)
+    wider = survey.run(spec(41), reuse="store/api29.zarr", progress=False)
+    assert json.loads(wider.attrs["run_summary"])["reused_points"] == 29 * 2
+    fresh = survey.run(spec(41), store="fresh.zarr", progress=False)
+    assert json.loads(fresh.attrs["run_summary"])["reused_points"] == 0
+    assert_same_store(tmp_path / "store" / "api41.zarr", tmp_path / "fresh.zarr")
