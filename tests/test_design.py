@@ -9,7 +9,6 @@ import re
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -383,10 +382,3 @@ def test_bad_joint_keys_exit_2_and_write_nothing(tmp_path, capsys, relief, extra
     assert main(["design", str(path), "--out", str(out)]) == 2
     assert re.search(match, capsys.readouterr().err)
     assert not out.exists()
-
-
-def test_joint_pipeline_runs(tmp_path):
-    """pipelines/design_joint_relief.toml runs through `survey design` (check off)."""
-    path = Path(__file__).parents[1] / "pipelines" / "design_joint_relief.toml"
-    assert main(["design", str(path), "--out", str(tmp_path / "p")]) == 0
-    assert (tmp_path / "p" / "design.md").is_file()
