@@ -5,12 +5,14 @@ are copied, only the rest is computed, and the store equals a fresh run bit for 
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
 import zarr
 from engine_helpers import assert_same_store, run_here, write
 
+from survey.cli import main
 from survey.engine import methods
 from survey.engine.methods import POINT_FAILED
 from survey.engine.run import run_survey
@@ -225,3 +227,82 @@ def test_survey_run_reuses_from_python(tmp_path, monkeypatch):
     fresh = survey.run(spec(41), store="fresh.zarr", progress=False)
     assert json.loads(fresh.attrs["run_summary"])["reused_points"] == 0
     assert_same_store(tmp_path / "store" / "api41.zarr", tmp_path / "fresh.zarr")
+
+
+def test_a_zero_amount_matches_between_an_axis_and_a_fixed_or_default_value(tmp_path):
+    """0.0 is a value like any other (its bytes are all zero)."""
+    old = write(
+        tmp_path / "old.toml", PERTURBATION.format(name="old", stop=20, num=2, starts='["30 deg"]')
+    )
+    assert run_here(old, tmp_path / "old.zarr") == 0
+    fixed = (
+        PERTURBATION.format(name="fixed", stop=20, num=2, starts='["30 deg"]')
+        .replace('sun_tpm_amount = { start = "0 um", stop = "20 um", num = 2 }\n', "")
+        .replace("damping_ratio = 0.03", 'damping_ratio = 0.03\nsun_tpm_amount = "0 um"')
+    )
+    fixed = write(tmp_path / "fixed.toml", fixed)
+    summary = run_survey(
+        fixed, tmp_path / "f.zarr", "synchronous", progress=False, reuse=tmp_path / "old.zarr"
+    )
+    assert summary.reused_points == 2  # amount 0 at both modes
+    # and the other way round: an axis over a store whose amount was the default 0
+    default = write(
+        tmp_path / "default.toml",
+        fixed.read_text().replace('\nsun_tpm_amount = "0 um"', "").replace('"fixed"', '"default"'),
+    )
+    assert run_here(default, tmp_path / "default.zarr") == 0
+    summary = run_survey(
+        old, tmp_path / "o2.zarr", "synchronous", progress=False, reuse=tmp_path / "default.zarr"
+    )
+    assert summary.reused_points == 2
+    assert_same_store(tmp_path / "o2.zarr", tmp_path / "old.zarr")
+
+
+def test_a_missing_chunk_of_the_old_store_is_computed_not_copied_as_nan(tmp_path):
+    old = tmp_path / "old.zarr"
+    assert run_here(perturbation(tmp_path, "old", 40, 5), old) == 0
+    shutil.rmtree(old / "sun_rotation_peak" / "c")  # zarr would read its fill value, NaN
+    spec = perturbation(tmp_path, "new", 40, 5)
+    summary = run_survey(spec, tmp_path / "new.zarr", "synchronous", progress=False, reuse=old)
+    assert summary.reused_points == 0 and summary.ok
+    assert run_here(spec, tmp_path / "fresh.zarr") == 0
+    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")
+
+
+def test_segmented_sweeps_copy_only_from_the_same_segments_and_stay_verifiable(tmp_path):
+    """Cut at other points, OLD has no end state for NEW's segments: computed. Cut at
+    the same points with a damaged later segment in OLD: the first segments are copied
+    with their end states and the damaged one continues from them."""
+    old = tmp_path / "old.zarr"
+    text = SWEEP.format(name="o", damping=[0.05], num=10)
+    assert run_here(write(tmp_path / "o.toml", text), old) == 0
+    other = write(tmp_path / "other.toml", text.replace("= 4", "= 3").replace('"o"', '"x"'))
+    summary = run_survey(other, tmp_path / "x.zarr", "synchronous", progress=False, reuse=old)
+    assert summary.reused_points == 0 and summary.ok
+    assert run_here(other, tmp_path / "x-fresh.zarr") == 0
+    assert_same_store(tmp_path / "x.zarr", tmp_path / "x-fresh.zarr")
+    chunk = old / "sun_rotation_rms" / "c" / "0" / "2"  # the last of three segments
+    chunk.write_bytes(bytes([chunk.read_bytes()[0] ^ 0xFF]) + chunk.read_bytes()[1:])
+    same = write(tmp_path / "same.toml", text.replace('"o"', '"s"'))
+    summary = run_survey(same, tmp_path / "s.zarr", "synchronous", progress=False, reuse=old)
+    assert summary.reused_points == 8 and summary.ok
+    assert run_here(same, tmp_path / "s-fresh.zarr") == 0
+    assert_same_store(tmp_path / "s.zarr", tmp_path / "s-fresh.zarr")
+    assert main(["verify", str(tmp_path / "s.zarr")]) == 0
+
+
+def test_an_inline_system_matches_by_content_whatever_its_name(tmp_path):
+    grid = (
+        '[grid]\nsystem = ["bahk2013-1", {{ name = "{n}", base = "bahk2013-1", '
+        'torque = "800 N*m" }}]\nsun_tpm_amount = ["0 um", "20 um"]\n'
+    )
+    head = 'name = "{name}"\nmethod = "perturbation"\nstiffness_model = "fourier"\n'
+    old = write(tmp_path / "old.toml", head.format(name="old") + grid.format(n="light"))
+    new = write(tmp_path / "new.toml", head.format(name="new") + grid.format(n="light2"))
+    assert run_here(old, tmp_path / "old.zarr") == 0
+    summary = run_survey(
+        new, tmp_path / "new.zarr", "synchronous", progress=False, reuse=tmp_path / "old.zarr"
+    )
+    assert summary.reused_points == 4
+    assert run_here(new, tmp_path / "fresh.zarr") == 0
+    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")

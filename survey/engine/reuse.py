@@ -28,7 +28,7 @@ from ..gears.systemfile import SystemFileError, load_system, system_definition
 from .methods import METHODS, POINT_OK, POINT_PENDING, SYSTEM_AXIS
 from .sampling import SAMPLE
 from .spec import Spec, SpecError, parse_spec
-from .store import damaged_metadata, stored_names
+from .store import FINISHED, damaged_metadata, stored_names
 
 __all__ = ["ReusePlan", "compute_reusing", "describe", "plan_reuse"]
 
@@ -96,7 +96,8 @@ def plan_reuse(spec: Spec, old_path, new_store) -> ReusePlan:
         return _none(
             plan,
             "its spec cannot be rebuilt with the same system definitions (a system file "
-            "changed or moved since it was written)",
+            "changed or moved since it was written, or is named relative to another "
+            "working directory)",
         )
     plan = ReusePlan(store=plan.store, spec_name=old.name, spec_hash=old.hash)
     reason = _same_setup(spec, old, attrs, group)
@@ -135,10 +136,12 @@ def _none(plan: ReusePlan, reason: str) -> ReusePlan:
 
 
 def _old_spec(attrs: dict, new: Spec) -> Spec | None:
-    """OLD's spec with its own system definitions, confirmed by its stored hash: the
-    definitions NEW has under the same names, else the files OLD names as origins."""
+    """OLD's spec with its own system definitions, confirmed by its stored hash: as
+    its text names them (presets, inline tables, files from the working directory),
+    else the definitions NEW has under the same names, else the files OLD names as
+    origins."""
     origins = json.loads(attrs.get("system_origins", "{}"))
-    attempts = []
+    attempts = [None]
     for prefer_new in (True, False):
         definitions = {}
         for name, origin in origins.items():
@@ -206,9 +209,10 @@ def _match(new: Spec, old: Spec):
         if here[0] == "axis" and there[0] == "axis":
             maps[name] = _lookup(here[1], there[1])
         elif here[0] == "axis":
-            maps[name] = np.where(_keys(here[1]) == _key(there[1]), _FIXED, -1)
+            equal = [k == _key(there[1]) for k in _keys(here[1])]  # not numpy's ==: it
+            maps[name] = np.where(equal, _FIXED, -1)  # drops trailing NUL bytes (0.0)
         elif there[0] == "axis":
-            found = np.flatnonzero(_keys(there[1]) == _key(here[1]))
+            found = np.flatnonzero([k == _key(here[1]) for k in _keys(there[1])])
             if not found.size:
                 raise _NoMatch(f"its {name!r} axis does not hold this spec's value")
             fixed[name] = int(found[0])
@@ -291,16 +295,19 @@ def _jsonable(value):
 def compute_reusing(plan: ReusePlan, spec, values: dict, region, chunks, state=None):
     """A block's BlockResult with the points of `plan` copied and only the rest
     computed; returns (result, points copied). region, chunks: the block's index
-    slices and the layout's chunk sizes."""
+    slices and the layout's chunk sizes. Whatever cannot be read from OLD intact is
+    computed: the copy is never less right than the computation."""
     method = METHODS[spec.method]
     axes = list(values)
     match = {a: plan.maps[a][s] for a, s in zip(axes, region, strict=True)}
     matched = {a: np.flatnonzero(match[a] != -1) for a in axes}
-    if any(not m.size for m in matched.values()):
+    if any(not m.size for m in matched.values()) or not _segments_align(plan, axes, chunks):
         return method.compute(spec, values, state), 0
     old = zarr.open_group(plan.store, mode="r")
+    outputs = [o.name for o in method.outputs_for(spec)]
     try:
         ok = _read(old["point_status"], plan, axes, match, matched) == POINT_OK
+        ok &= _intact_blocks(old, plan, axes, match, matched, ["point_status", *outputs])
     except Exception:  # noqa: BLE001 - a damaged chunk of OLD: compute instead
         return method.compute(spec, values, state), 0
     vector = [i for i, a in enumerate(axes) if method.is_vector(spec, a)]
@@ -314,19 +321,21 @@ def compute_reusing(plan: ReusePlan, spec, values: dict, region, chunks, state=N
     if not group_ok.any():
         return method.compute(spec, values, state), 0
     result = method.empty(spec, values, POINT_PENDING)
+    index = np.ix_(*(matched[a] for a in axes))
     try:
         for name, target in result.outputs.items():
             copied = _read(old[name], plan, axes, match, matched)
             where = np.reshape(group_ok, group_ok.shape + (1,) * (copied.ndim - group_ok.ndim))
-            index = np.ix_(*(matched[a] for a in axes))
             target[index] = np.where(where, copied, target[index])
     except Exception:  # noqa: BLE001 - as above
         return method.compute(spec, values, state), 0
-    index = np.ix_(*(matched[a] for a in axes))
     result.status[index] = np.where(group_ok, POINT_OK, result.status[index])
     copied_points = int(np.broadcast_to(group_ok, ok.shape).sum())
-    if copied_points == result.status.size and plan.whole & set(axes):
-        result.state = _old_state(plan, old, axes, match, region, chunks)
+    if plan.whole & set(axes) and _segmented(plan, axes, chunks):
+        # A segment copied whole carries OLD's end state for the next segment.
+        result.state = _old_state(plan, old, axes, match, region)
+        if result.state is None:
+            return method.compute(spec, values, state), 0
     for piece in _pieces(axes, values, matched, group_ok, groups):
         sub = method.compute(spec, {a: values[a][piece[a]] for a in axes}, state)
         index = np.ix_(*(piece[a] for a in axes))
@@ -337,6 +346,59 @@ def compute_reusing(plan: ReusePlan, spec, values: dict, region, chunks, state=N
         if sub.state is not None:
             result.state = sub.state
     return result, copied_points
+
+
+def _segmented(plan, axes, chunks) -> bool:
+    """Whether this layout cuts a sweep into segments."""
+    return any(chunks[i] < len(plan.maps[a]) for i, a in enumerate(axes) if a in plan.whole)
+
+
+def _segments_align(plan, axes, chunks) -> bool:
+    """A segmented sweep is copied only from a store that cut it at the same points
+    (each copied segment then takes OLD's stored end state along)."""
+    for i, a in enumerate(axes):
+        if a in plan.whole and chunks[i] < len(plan.maps[a]):
+            if plan.old_chunks[plan.old_axes.index(a)] != chunks[i]:
+                return False
+    return True
+
+
+def _old_blocks(old, plan, axes, match, matched) -> tuple[np.ndarray, list]:
+    """OLD's block number of each matched point (NEW's axis order), and OLD's block
+    counts per axis."""
+    counts = [
+        -(-old[a].shape[0] // c) for a, c in zip(plan.old_axes, plan.old_chunks, strict=True)
+    ]
+    number = np.zeros(tuple(len(matched[a]) for a in axes), dtype=np.int64)
+    stride = 1
+    for k in reversed(range(len(plan.old_axes))):  # C order over OLD's block grid
+        name, chunk = plan.old_axes[k], plan.old_chunks[k]
+        if name in plan.fixed:
+            number += plan.fixed[name] // chunk * stride
+        else:
+            shape = [1] * len(axes)
+            shape[axes.index(name)] = -1
+            number += (match[name][matched[name]] // chunk * stride).reshape(shape)
+        stride *= counts[k]
+    return number, counts
+
+
+def _intact_blocks(old, plan, axes, match, matched, names) -> np.ndarray:
+    """True where a matched point lies in a block OLD finished and whose chunks of
+    every array in `names` are on disk (zarr reads a missing chunk as its fill value,
+    so a lost file would otherwise be copied as NaN)."""
+    number, counts = _old_blocks(old, plan, axes, match, matched)
+    touched = np.unique(number)
+    status = np.asarray(old["block_status"].oindex[touched])
+    intact = {}
+    root = Path(plan.store)
+    for block, block_status in zip(touched.tolist(), status.tolist(), strict=True):
+        position = [str(p) for p in np.unravel_index(block, counts)]
+        intact[block] = block_status in FINISHED and all(
+            root.joinpath(name, "c", *position, *["0"] * (old[name].ndim - len(position))).exists()
+            for name in names
+        )
+    return np.vectorize(intact.__getitem__, otypes=[bool])(number)
 
 
 def _pieces(axes, values, matched, group_ok, groups):
@@ -410,28 +472,25 @@ def _whole_sweep_ok(old, plan, axes, match, matched, i) -> np.ndarray:
     return np.all(status, axis=i, keepdims=True)
 
 
-def _old_state(plan, old, axes, match, region, chunks):
-    """The end state OLD stored for this very segment (a block copied whole), when OLD
-    cut its sweeps at the same points; else None (a later segment computed from it
-    then fails with a message, never starts from rest)."""
+def _old_state(plan, old, axes, match, region):
+    """The end state OLD stored for this very segment (OLD cut the sweep at the same
+    points, `_segments_align`), or None when it has none (then it is computed)."""
     if "sweep_state" not in old:
         return None
     position, counts = [], []
     for k, name in enumerate(plan.old_axes):
         chunk = plan.old_chunks[k]
-        length = old[name].shape[0]
-        counts.append(-(-length // chunk))
+        counts.append(-(-old[name].shape[0] // chunk))
         if name in plan.fixed:
             position.append(plan.fixed[name] // chunk)
         elif name in plan.whole:
-            i = axes.index(name)
-            if chunk != chunks[i] or region[i].start % chunk:
-                return None
-            position.append(region[i].start // chunk)
+            position.append(region[axes.index(name)].start // chunk)
         else:  # a segmented block holds a single point of every other axis
             position.append(int(match[name][0]) // chunk)
-    block = int(np.ravel_multi_index(position, counts))
-    state = old["sweep_state"][block]
+    try:
+        state = old["sweep_state"][int(np.ravel_multi_index(position, counts))]
+    except Exception:  # noqa: BLE001 - a damaged state chunk: compute the segment
+        return None
     return None if np.isnan(state).all() else state
 
 
@@ -443,5 +502,10 @@ def describe(plan: ReusePlan | None) -> str:
         return f"--reuse {plan.store}: nothing reusable ({plan.reason})"
     return (
         f"--reuse {plan.store}: {plan.candidates:,} points have the same inputs as "
-        f"points of {plan.spec_name!r}; those done there are copied"
+        f"points of {plan.spec_name!r}; those done and intact there are copied"
+        + (
+            " (a sweep cut into segments only where OLD cut it at the same points)"
+            if plan.whole
+            else ""
+        )
     )
