@@ -178,8 +178,13 @@ def load_system(path: str | Path, origin: str | None = None) -> SystemDefinition
     except tomllib.TOMLDecodeError as err:
         raise SystemFileError(f"system file {str(path)!r} is not valid TOML: {err}") from None
     raw.setdefault("name", path.stem)
+    # An absolute origin: a store's provenance names the file from any working directory
+    # (`survey run --reuse` rebuilds an old spec's systems from it).
     return parse_system(
-        raw, where=f"system file {str(path)!r}", folder=path.parent, origin=origin or str(path)
+        raw,
+        where=f"system file {str(path)!r}",
+        folder=path.parent,
+        origin=origin or str(path.resolve()),
     )
 
 
