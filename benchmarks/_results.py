@@ -1,4 +1,8 @@
-"""Write one benchmark's section of benchmarks/RESULTS.md, with date and machine."""
+"""Write one benchmark's section of benchmarks/RESULTS.md, with date and machine.
+
+A section is the generated part (stamp, what was measured, the tables) and, below
+the KEPT marker, a hand-written reading of the numbers that a re-run keeps.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 RESULTS = Path(__file__).with_name("RESULTS.md")
+KEPT = "<!-- written by hand below: a re-run of the benchmark keeps it -->"
 
 
 def machine() -> str:
@@ -28,15 +33,32 @@ def machine() -> str:
     )
 
 
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A markdown table: `header` names the columns (units in brackets), `rows` the cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
 def write_section(title: str, body: str) -> None:
-    """Replace (or add) the section '## title' of RESULTS.md."""
+    """Replace (or add) the section '## title' of RESULTS.md.
+
+    The generated part becomes `body`; whatever the section holds below the KEPT
+    marker (the hand-written reading) is kept as it is.
+    """
     text = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    section = f"## {title}\n\n_Run {stamp} on {machine()}._\n\n{body.strip()}\n\n"
-    pattern = re.compile(rf"## {re.escape(title)}\n.*?(?=^## |\Z)", re.S | re.M)
+    pattern = re.compile(rf"^## {re.escape(title)}\n.*?(?=^## |\Z)", re.S | re.M)
+    old = pattern.search(text)
+    kept = ""
+    if old and KEPT in old.group(0):
+        kept = old.group(0).split(KEPT, 1)[1].strip()
+    section = f"## {title}\n\n_Run {stamp} on {machine()}._\n\n{body.strip()}\n\n{KEPT}\n\n"
+    if kept:
+        section += f"{kept}\n\n"
     text = (
-        pattern.sub(lambda _: section, text)
-        if pattern.search(text)
+        pattern.sub(lambda _: section, text, count=1)
+        if old
         else (text.rstrip() + "\n\n" + section)
     )
     RESULTS.write_text(text)

@@ -35,7 +35,7 @@ RMS = (
     "ring_mesh_force_rms",
 )
 TOLERANCES = (3e-3, 1e-3, 3e-4, 1e-4)
-JUMP, GOAL_ERROR, GOAL_SPEED = 0.10, 0.01, 2.0
+JUMP = 0.10  # a relative step along the sweep this large marks a jump
 
 
 def run(folder: Path, tolerance: float, label: str = ""):
@@ -89,12 +89,11 @@ def main():
                 total += keep.size
             used = early.cycles_used.values
             speed = fixed_seconds / seconds
-            verdict = "yes" if speed >= GOAL_SPEED and worst <= GOAL_ERROR else "no"
             rows.append(
                 f"| {tolerance:g} | {seconds:.1f} | {speed:.2f}x | {100 / used.mean():.2f}x "
                 f"| {used.mean():.1f} "
                 f"({used.min():.0f}-{used.max():.0f}) | {100 * worst:.3f} % | {excluded} of {total} "
-                f"| {verdict} |"
+                "|"
             )
     default = PARAMETERS["steady_tolerance"].default
     body = f"""
@@ -103,12 +102,12 @@ written; 3 reliefs x 141 mesh frequencies, at most 100 cycles per point, 20 reco
 128 steps per cycle), fixed cycles: {fixed_seconds:.1f} s. Error: largest relative
 difference of any RMS output ({", ".join(RMS)}) from the fixed-cycle run, over the
 points away from the jumps (excluded: a fixed-cycle neighbour along the sweep more than
-{100 * JUMP:.0f} % away; counted over all five outputs). Goal: >= {GOAL_SPEED:.0f}x and
-<= {100 * GOAL_ERROR:.0f} %. Wall times are the best of two runs each (the machine is
-shared); "fewer cycles" is 100 / the mean cycles used, the ratio free of load. The default `steady_tolerance` is {default:g}.
+{100 * JUMP:.0f} % away; counted over all five outputs). Wall times are the best of two
+runs each (the machine is shared); "fewer cycles" is 100 / the mean cycles used, the
+ratio free of load. The default `steady_tolerance` is {default:g}.
 
-| steady_tolerance | wall time [s] | speed-up | fewer cycles | cycles used, mean (range) | largest RMS error | excluded points | goal met |
-|---|---|---|---|---|---|---|---|
+| steady_tolerance | wall time [s] | speed-up | fewer cycles | cycles used, mean (range) | largest RMS error | excluded points |
+|---|---|---|---|---|---|---|
 {chr(10).join(rows)}
 """
     write_section("Steady-state early stop (Fig. 4 pipeline)", body)

@@ -128,10 +128,6 @@ evaluates the same model with exact pair functions (survey/gears/reference.py).
 |---|---|---|---|---|
 {table}
 
-The kernel's error falls only slowly with the step (contact kinks are not located),
-so RK45 at rtol 1e-6 is more accurate than the default kernel; the matched column is
-the fair ratio (goal >= 100x).
-
 Engine, `survey run` on a local cluster of 2 workers (wall time including start-up
 and compilation; 100 cycles per point, 20 recorded, 128 steps per cycle):
 

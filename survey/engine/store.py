@@ -325,7 +325,7 @@ def create_store(path, spec, method, layout: BlockLayout) -> None:
         shutil.rmtree(path)
     with _quiet(), zarr.config.set({"array.write_empty_chunks": True}):
         # Blosc lz4 with byte shuffle: 1.6x faster to write than zarr's default zstd and
-        # 28 % smaller on these float64 fields (benchmarks/RESULTS.md, Engine).
+        # 28 % smaller on these float64 fields (benchmarks/RESULTS.md, Engine overhead).
         encoding = {name: {"compressors": CODECS} for name in template.variables}
         template.to_zarr(
             path,
