@@ -63,9 +63,15 @@ class OtherLoad:
         self.wall = time.perf_counter() - self.clock
         self.seconds = max(0.0, (busy - self.start[0]) - (own - self.start[1]))
 
+    @property
+    def share(self):
+        """The fraction of the machine's CPU time other processes took."""
+        return self.seconds / (self.wall * (os.cpu_count() or 1))
+
     def __str__(self):
-        share = self.seconds / (self.wall * (os.cpu_count() or 1))
-        return f"{self.seconds:.0f} CPU s of other processes in {self.wall:.0f} s ({share:.0%})"
+        return (
+            f"{self.seconds:.0f} CPU s of other processes in {self.wall:.0f} s ({self.share:.0%})"
+        )
 
 
 def wait_for_quiet(limit=600.0, threshold=20.0):
@@ -80,15 +86,24 @@ def wait_for_quiet(limit=600.0, threshold=20.0):
             return percent, time.perf_counter() - start
 
 
-def quietly(measure):
-    """Wait for a quiet machine, then run `measure()`; (its result, a sentence saying
-    the load before and during the run and how long it took)."""
-    quiet, waited = wait_for_quiet()
-    with OtherLoad() as load:
-        result = measure()
+def quietly(measure, attempts=3, share=0.15):
+    """Wait for a quiet machine, then run `measure()`; again (up to `attempts` runs in
+    all) while other processes took more than `share` of the machine meanwhile. The
+    run they disturbed least: (its result, a sentence saying the load before and
+    during it, how long it took and how many runs were made)."""
+    runs = []
+    for _ in range(attempts):
+        quiet, waited = wait_for_quiet()
+        with OtherLoad() as load:
+            result = measure()
+        runs.append((load.share, result, quiet, waited, load))
+        if load.share <= share:
+            break
+    _, result, quiet, waited, load = min(runs, key=lambda run: run[0])
     conditions = (
         f"Whole benchmark: {load.wall / 60:.1f} min, started once the machine was at "
-        f"{quiet:.0f} % CPU (waited {waited:.0f} s); other load meanwhile: {load}."
+        f"{quiet:.0f} % CPU (waited {waited:.0f} s); other load meanwhile: {load}; "
+        f"the least disturbed of {len(runs)} run(s)."
     )
     return result, conditions
 

@@ -6,7 +6,8 @@ wrapping, spec parsing, zarr writes); and the write cost of a few zarr codecs on
 scratch arrays chunked like the store.
 
 Run: cd benchmarks && python engine_overhead.py (about 2 minutes on 2 cores, plus the
-wait for a quiet machine).
+wait for a quiet machine; run again, up to three times in all, while other processes
+take more than 15 % of the machine).
 """
 
 from __future__ import annotations
@@ -239,8 +240,7 @@ def report(m, conditions):
         ],
         ["Method.compute beyond the kernel / kernel", f"{(compute - kernel) / kernel:.1f}"],
         [
-            f"(Method.compute + writes) / {workers} workers / kernel: the ratio start-up "
-            "cannot hide",
+            f"(Method.compute + writes) / {workers} workers / kernel, start-up left out",
             f"{(compute + write * blocks) / workers / kernel:.1f}",
         ],
         [
@@ -251,10 +251,10 @@ def report(m, conditions):
     codec_table = markdown_table(
         [
             "codec",
-            "s per block [s]",
-            f"per survey on {workers} workers [s]",
-            "points/s",
-            "MB per block [MB]",
+            "write per block [s]",
+            f"write per survey on {workers} workers [s]",
+            "written [points/s]",
+            "size per block [MB]",
         ],
         [
             [

@@ -5,7 +5,8 @@ amount), each run with 1 and 2 local workers; "net" subtracts the fixed start-up
 a 1-block survey with the same worker count, measured in the same run.
 
 Run: cd benchmarks && python worker_scaling.py (about 2.5 minutes on 2 cores, plus the
-wait for a quiet machine).
+wait for a quiet machine; run again, up to three times in all, while other processes
+take more than 15 % of the machine).
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ CYCLES, RECORD, FREQUENCIES = 100, 20, 40
 
 
 def timedomain_spec(designs, frequencies=FREQUENCIES, cycles=CYCLES, record=RECORD):
-    """A time-domain sweep 2200 -> 1500 Hz for `designs` relief amounts, 10 um apart."""
+    """A time-domain sweep 2200 -> 1500 Hz for `designs` relief amounts, 10 um apart,
+    every point run for all its cycles (no early stop), so a block lasts about 1 s."""
     amounts = ", ".join(repr(round(10e-6 * i, 10)) for i in range(designs))
     return f"""
 name = "bench-scaling"
@@ -35,6 +37,7 @@ method = "timedomain"
 system = "bahk2013-1"
 [parameters]
 damping_ratio = 0.05
+steady_tolerance = 0.0
 cycles = {cycles}
 record_cycles = {record}
 [grid]
@@ -90,7 +93,8 @@ def report(startup, loads, conditions):
 `--scheduler local`, single-threaded worker processes;
 OMP_NUM_THREADS={os.environ["OMP_NUM_THREADS"]}.
 
-Time-domain, system 1, damping 0.05, {CYCLES} cycles, {RECORD} recorded, 128 steps/cycle;
+Time-domain, system 1, damping 0.05, fixed {CYCLES} cycles (steady_tolerance = 0), {RECORD}
+recorded, 128 steps/cycle;
 mesh_frequency 2200 -> 1500 Hz; numba cache warmed by a tiny survey first, so no
 compilation is timed. Fixed start-up (1-block perturbation survey, best of {REPEATS}):
 {startup[1]["wall"]:.2f} s with 1 worker, {startup[2]["wall"]:.2f} s with 2; "net" subtracts it
