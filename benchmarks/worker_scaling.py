@@ -1,10 +1,10 @@
-"""1 -> 2 worker scaling of `survey run` on time-domain blocks of about 1 s each.
+"""1 -> 2 worker scaling of `survey run` on time-domain blocks of about 0.8 s each.
 
 Two loads (8 and 24 relief amounts x 40 mesh frequencies, one block per relief
 amount), each run with 1 and 2 local workers; "net" subtracts the fixed start-up of
 a 1-block survey with the same worker count, measured in the same run.
 
-Run: cd benchmarks && python worker_scaling.py (about 2.5 minutes on 2 cores, plus the
+Run: cd benchmarks && python worker_scaling.py (about 2 minutes on 2 cores, plus the
 wait for a quiet machine; run again, up to three times in all, while other processes
 take more than 15 % of the machine).
 """
@@ -29,7 +29,7 @@ CYCLES, RECORD, FREQUENCIES = 100, 20, 40
 
 def timedomain_spec(designs, frequencies=FREQUENCIES, cycles=CYCLES, record=RECORD):
     """A time-domain sweep 2200 -> 1500 Hz for `designs` relief amounts, 10 um apart,
-    every point run for all its cycles (no early stop), so a block lasts about 1 s."""
+    every point run for all its cycles (no early stop), so a block lasts about 0.8 s."""
     amounts = ", ".join(repr(round(10e-6 * i, 10)) for i in range(designs))
     return f"""
 name = "bench-scaling"
