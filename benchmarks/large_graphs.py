@@ -6,7 +6,7 @@ like the engine's (store path, spec text, chunks, block), all held pending: the
 scheduler's RSS before and after, the time to submit, and the time to cancel (until
 the scheduler holds no task). The real kernel is not run.
 
-Run: cd benchmarks && python large_graphs.py (about 3 minutes on 2 cores, plus the
+Run: cd benchmarks && python large_graphs.py (about 2.5 minutes on 2 cores, plus the
 wait for a quiet machine; run again, up to three times in all, while other processes
 take more than 15 % of the machine).
 """
