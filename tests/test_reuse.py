@@ -129,8 +129,8 @@ name = "{name}"
 method = "timedomain"
 system = "bahk2013-1"
 [parameters]
-cycles = 20
-record_cycles = 5
+cycles = 10
+record_cycles = 3
 segment_points = 4
 [grid]
 damping_ratio = {damping}

@@ -42,7 +42,16 @@ mode = [1, 2]
 
 
 # -- one writer per store -------------------------------------------------------------------
-@pytest.mark.parametrize("same", [False, True], ids=["different specs", "same spec"])
+@pytest.mark.parametrize(
+    "same",
+    [
+        False,
+        # about 35 s; the lease race is the same for both, so the default run keeps one
+        # and the nightly run (-m slow) both
+        pytest.param(True, marks=pytest.mark.slow),
+    ],
+    ids=["different specs", "same spec"],
+)
 def test_two_runs_started_together_exactly_one_runs(tmp_path, same):
     a = write(tmp_path / "a.toml", SLOW.format(name="a", amount="20e-6", num=4800))
     b = write(
