@@ -382,3 +382,35 @@ def test_bad_joint_keys_exit_2_and_write_nothing(tmp_path, capsys, relief, extra
     assert main(["design", str(path), "--out", str(out)]) == 2
     assert re.search(match, capsys.readouterr().err)
     assert not out.exists()
+
+
+def test_failed_check_points_are_nan_with_their_status_and_exit_1(tmp_path, capsys, monkeypatch):
+    """A sweep that raises inside the check (here: the unmodified gear's) becomes NaN
+    with point status failed; the other designs are checked, the report is written and
+    `survey design` exits 1, as `survey run` does for failed points."""
+    from survey.gears.timedomain import TimeDomainModel
+
+    sweep = TimeDomainModel.sweep
+
+    def failing(self, *args, **kwargs):
+        if self.system.sun_tpm_amount == 0.0:
+            raise FloatingPointError("integration diverged (injected)")
+        return sweep(self, *args, **kwargs)
+
+    monkeypatch.setattr(TimeDomainModel, "sweep", failing)
+    check = "[design.check]\npoints = 5\ncycles = 10\nrecord_cycles = 3"
+    out = tmp_path / "out"
+    args = ["design", str(_spec(tmp_path, modes="[1]", extra=check)), "--out", str(out)]
+    assert main([*args, "--scheduler", "synchronous", "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "FloatingPointError: integration diverged (injected)" in err
+    assert (out / "design.md").is_file()
+    with xr.open_zarr(out / "design.zarr" / "check" / "mode1") as sweeps:
+        status = sweeps.point_status.sel(system="unmodified").values
+        assert (status == 2).all() and (
+            sweeps.point_status.drop_sel(system="unmodified") == 1
+        ).all()
+        assert np.isnan(sweeps.sun_rotation_orders.sel(system="unmodified")).all()
+    with xr.open_zarr(out / "design.zarr", group="check", consolidated=False) as c:
+        assert np.isnan(float(c.timedomain_peak.sel(case="unmodified", mode=1)))
+        assert np.isfinite(float(c.timedomain_peak.sel(case="recommended", mode=1)))
