@@ -96,3 +96,23 @@ def start_run(spec, store, cwd, scheduler="synchronous") -> subprocess.Popen:
          "--scheduler", scheduler, "--no-progress"],
         cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
+
+
+def kill_after_blocks(run: subprocess.Popen, store: Path, blocks: int = 3, limit=240.0) -> None:
+    """kill -9 `run` once `store` has `blocks` finished blocks (or after `limit` s, or
+    when it ended by itself), and wait for it."""
+    import time
+
+    import zarr
+
+    deadline = time.time() + limit
+    while time.time() < deadline and run.poll() is None:
+        try:
+            done = int((zarr.open_group(store, mode="r")["block_status"][:] == 1).sum())
+        except Exception:  # noqa: BLE001 - the store may not exist yet
+            done = 0
+        if done >= blocks:
+            break
+        time.sleep(0.05)
+    run.kill()
+    run.wait()

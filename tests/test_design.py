@@ -8,13 +8,12 @@ the local Dask cluster with the same result."""
 import re
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 import xarray as xr
 import zarr
-from engine_helpers import assert_same_store, cli
+from engine_helpers import assert_same_store, cli, kill_after_blocks
 
 from survey.analysis.design import check_cases, design
 from survey.cli import main
@@ -170,17 +169,7 @@ def test_killed_design_resumes_only_the_unfinished_check_segments(tmp_path):
         [sys.executable, "-m", "survey.cli", *map(str, _design_args(spec, out))],
         cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
-    deadline = time.time() + 240
-    while time.time() < deadline and run.poll() is None:
-        try:
-            done = int((zarr.open_group(group, mode="r")["block_status"][:] == 1).sum())
-        except Exception:  # noqa: BLE001 - the check store may not exist yet
-            done = 0
-        if done >= 3:
-            break
-        time.sleep(0.05)
-    run.kill()
-    run.wait()
+    kill_after_blocks(run, group)
     status = zarr.open_group(group, mode="r")["block_status"][:]
     finished = int((status == 1).sum())
     assert status.size == 16 and 3 <= finished < status.size, "the kill must land in the check"

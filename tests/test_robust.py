@@ -41,14 +41,7 @@ def _worst(system, amounts, starts):
 
 def test_robust_design_is_no_worse_than_any_dense_grid_design(system):
     starts = np.radians(np.linspace(28.5, 34.5, 61))
-    design = robust_relief(
-        system,
-        starts,
-        modes=MODES,
-        torque_range=TORQUES,
-        tolerance_amount=TOL_AMOUNT,
-        tolerance_start=TOL_START,
-    )
+    design = _design(system, "sun", starts)
     robust = float(_worst(system, [design.amount["sun"]], [design.start["sun"]])[0, 0])
     grid = _worst(system, np.arange(0.0, 200.5 * UM, 0.5 * UM), starts)
     assert robust <= np.nanmin(grid) * (1 + 1e-9)

@@ -13,7 +13,15 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
-from engine_helpers import assert_same_store, cli, run_here, start_run, values_equal, write
+from engine_helpers import (
+    assert_same_store,
+    cli,
+    kill_after_blocks,
+    run_here,
+    start_run,
+    values_equal,
+    write,
+)
 
 from survey.cli import main
 
@@ -290,18 +298,7 @@ def test_killed_single_sweep_resumes_only_its_unfinished_segments(tmp_path):
     spec = write(tmp_path / "sweep.toml", SWEEP.format(segment=10))
     store = tmp_path / "sweep.zarr"
     run = start_run(spec, store, tmp_path)
-    deadline = time.time() + 240
-    done = 0
-    while time.time() < deadline and run.poll() is None:
-        try:
-            done = int((zarr.open_group(store, mode="r")["block_status"][:] == 1).sum())
-        except Exception:  # noqa: BLE001 - the template may not exist yet
-            done = 0
-        if done >= 3:
-            break
-        time.sleep(0.05)
-    run.kill()
-    run.wait()
+    kill_after_blocks(run, store)
     run.stdout.close()
     run.stderr.close()
     status = zarr.open_group(store, mode="r")["block_status"][:]
