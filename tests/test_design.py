@@ -313,13 +313,23 @@ def test_the_check_sweeps_the_joint_design(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["design", str(spec), "--out", str(out), "--scheduler", "synchronous"]) == 0
     assert "| ring relief amount [um] |" in capsys.readouterr().out
-    result = design(spec, write=False, check=False)
-    cases = check_cases(result.robust, result.problem.table)
+    design_attrs = zarr.open_group(out / "design.zarr", mode="r").attrs
+    recommended = {
+        f"{m}_tpm_{k}": design_attrs[f"recommended_{m}_tpm_{k}"]
+        for m in ("sun", "ring")
+        for k in ("amount", "start")
+    }
     with xr.open_zarr(out / "design.zarr" / "check" / "mode1") as sweeps:
-        assert list(sweeps.system.values) == list(cases)
-        for name, values in cases.items():
-            for field, value in values.items():
-                assert float(sweeps[field].sel(system=name)) == pytest.approx(value, rel=1e-12)
+        assert list(sweeps.system.values) == [
+            "recommended", "unmodified", "amount -20 %", "amount +20 %"
+        ]  # fmt: skip
+        for scale, name in ((1.0, "recommended"), (0.8, "amount -20 %"), (1.2, "amount +20 %")):
+            for field, value in recommended.items():
+                expected = value * scale if field.endswith("amount") else value
+                got = float(sweeps[field].sel(system=name))
+                assert got == pytest.approx(expected, rel=1e-12), (name, field)
+        for m in ("sun", "ring"):
+            assert float(sweeps[f"{m}_tpm_amount"].sel(system="unmodified")) == 0.0
 
 
 def test_check_cases_for_each_relief(tmp_path):

@@ -76,7 +76,16 @@ def test_paper_suite_runs_every_study():
     assert suite == studies
 
 
-@pytest.mark.parametrize("path", SPECS, ids=[p.stem for p in SPECS])
+# Reduced time-domain pipelines of over 15 s each run nightly (-m slow); fig04 and
+# fig11_timedomain keep the time-domain pipelines in the default run.
+HEAVY = {"harris_timedomain", "fig04_tpm_models"}
+
+
+@pytest.mark.parametrize(
+    "path",
+    [pytest.param(p, marks=pytest.mark.slow) if p.stem in HEAVY else p for p in SPECS],
+    ids=[p.stem for p in SPECS],
+)
 def test_pipeline_runs_reduced_and_reports(path, tmp_path, monkeypatch):
     full = load_spec(path)
     assert full.size >= 50, "a pipeline should be a real study"

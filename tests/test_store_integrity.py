@@ -260,10 +260,11 @@ def test_suite_with_two_specs_of_one_name_is_refused_before_anything_runs(tmp_pa
 
 
 # -- partial stores -------------------------------------------------------------------------
-def test_report_refuses_a_partial_store_unless_asked(tmp_path, capsys, intact):
-    _, reference = intact
+def test_report_refuses_a_partial_store_unless_asked(tmp_path, capsys):
+    # a store of its own, 8 stiffnesses: the report draws every facet, so keep it small
+    spec = write(tmp_path / "small.toml", SMALL.replace("num = 400", "num = 8"))
     store = tmp_path / "small.zarr"
-    shutil.copytree(reference, store)
+    assert run_here(spec, store) == 0
     group = zarr.open_group(store, mode="r+", use_consolidated=False)
     with zarr.config.set({"array.write_empty_chunks": True}):
         group["block_status"][0:1] = np.int8(0)
