@@ -76,9 +76,9 @@ def test_paper_suite_runs_every_study():
     assert suite == studies
 
 
-# Reduced time-domain pipelines of over 15 s each run nightly (-m slow); fig04 and
-# fig11_timedomain keep the time-domain pipelines in the default run.
-HEAVY = {"harris_timedomain", "fig04_tpm_models"}
+# Reduced time-domain pipelines of 7-20 s each run nightly (-m slow); fig04 keeps the
+# time-domain pipelines in the default run.
+HEAVY = {"harris_timedomain", "fig04_tpm_models", "fig11_timedomain"}
 
 
 @pytest.mark.parametrize(
