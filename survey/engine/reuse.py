@@ -25,6 +25,7 @@ import zarr
 from .. import __version__
 from ..gears.schema import PARAMETERS
 from ..gears.systemfile import SystemFileError, load_system, system_definition
+from .blocks import BlockLayout
 from .methods import METHODS, POINT_OK, POINT_PENDING, SYSTEM_AXIS
 from .sampling import SAMPLE
 from .spec import Spec, SpecError, parse_spec
@@ -53,7 +54,7 @@ class ReusePlan:
     spec_name: str = ""
     spec_hash: str = ""
     old_axes: tuple = ()
-    old_chunks: tuple = ()  # OLD's block layout: its stored sweep states are per block
+    old_layout: BlockLayout | None = None  # OLD's blocks: its status and sweep states
     maps: dict = field(default_factory=dict)
     fixed: dict = field(default_factory=dict)
     whole: frozenset = frozenset()
@@ -120,7 +121,7 @@ def plan_reuse(spec: Spec, old_path, new_store) -> ReusePlan:
         spec_name=old.name,
         spec_hash=old.hash,
         old_axes=tuple(old.grid),
-        old_chunks=tuple(attrs["block_chunks"]),
+        old_layout=BlockLayout(tuple(old.grid), old.shape, tuple(attrs["block_chunks"])),
         maps=maps,
         fixed=fixed,
         whole=whole,
@@ -175,11 +176,16 @@ def _same_setup(new: Spec, old: Spec, attrs: dict, group) -> str:
         return (
             f"it was written by gear-survey {attrs.get('package_version')}, this is {__version__}"
         )
-    for what in ("method", "stiffness_model", "optimise", "objective", "duty_cycle"):
+    for what in (
+        "method",
+        "stiffness_model",
+        "optimise",
+        "objective",
+        "optimise_bounds",
+        "duty_cycle",
+    ):
         if _jsonable(getattr(new, what)) != _jsonable(getattr(old, what)):
             return f"its {what} is {getattr(old, what)!r}, here {getattr(new, what)!r}"
-    if _jsonable(new.optimise_bounds) != _jsonable(old.optimise_bounds):
-        return "its optimise_bounds differ"
     if sorted(new.sample) != sorted(old.sample):
         return "it samples other parameters (or none) along `sample`"
     method = METHODS[new.method]
@@ -358,45 +364,41 @@ def _segments_align(plan, axes, chunks) -> bool:
     (each copied segment then takes OLD's stored end state along)."""
     for i, a in enumerate(axes):
         if a in plan.whole and chunks[i] < len(plan.maps[a]):
-            if plan.old_chunks[plan.old_axes.index(a)] != chunks[i]:
+            if plan.old_layout.chunks[plan.old_axes.index(a)] != chunks[i]:
                 return False
     return True
 
 
-def _old_blocks(old, plan, axes, match, matched) -> tuple[np.ndarray, list]:
-    """OLD's block number of each matched point (NEW's axis order), and OLD's block
-    counts per axis."""
-    counts = [
-        -(-old[a].shape[0] // c) for a, c in zip(plan.old_axes, plan.old_chunks, strict=True)
-    ]
-    number = np.zeros(tuple(len(matched[a]) for a in axes), dtype=np.int64)
-    stride = 1
-    for k in reversed(range(len(plan.old_axes))):  # C order over OLD's block grid
-        name, chunk = plan.old_axes[k], plan.old_chunks[k]
+def _old_blocks(plan, axes, match, matched) -> np.ndarray:
+    """OLD's block number of each matched point, in NEW's axis order."""
+    layout = plan.old_layout
+    shape = tuple(len(matched[a]) for a in axes)
+    position = []
+    for name, chunk in zip(layout.axes, layout.chunks, strict=True):
         if name in plan.fixed:
-            number += plan.fixed[name] // chunk * stride
+            index = np.full(shape, plan.fixed[name])
         else:
-            shape = [1] * len(axes)
-            shape[axes.index(name)] = -1
-            number += (match[name][matched[name]] // chunk * stride).reshape(shape)
-        stride *= counts[k]
-    return number, counts
+            along = [1] * len(axes)
+            along[axes.index(name)] = -1
+            index = np.broadcast_to(match[name][matched[name]].reshape(along), shape)
+        position.append(index // chunk)
+    return np.ravel_multi_index(position, layout.counts)
 
 
 def _intact_blocks(old, plan, axes, match, matched, names) -> np.ndarray:
     """True where a matched point lies in a block OLD finished and whose chunks of
     every array in `names` are on disk (zarr reads a missing chunk as its fill value,
     so a lost file would otherwise be copied as NaN)."""
-    number, counts = _old_blocks(old, plan, axes, match, matched)
+    number = _old_blocks(plan, axes, match, matched)
     touched = np.unique(number)
     status = np.asarray(old["block_status"].oindex[touched])
+    trailing = {name: ["0"] * (old[name].ndim - len(plan.old_axes)) for name in names}
     intact = {}
     root = Path(plan.store)
     for block, block_status in zip(touched.tolist(), status.tolist(), strict=True):
-        position = [str(p) for p in np.unravel_index(block, counts)]
+        position = [str(p) for p in plan.old_layout.position(block)]
         intact[block] = block_status in FINISHED and all(
-            root.joinpath(name, "c", *position, *["0"] * (old[name].ndim - len(position))).exists()
-            for name in names
+            root.joinpath(name, "c", *position, *trailing[name]).exists() for name in names
         )
     return np.vectorize(intact.__getitem__, otypes=[bool])(number)
 
@@ -477,10 +479,9 @@ def _old_state(plan, old, axes, match, region):
     points, `_segments_align`), or None when it has none (then it is computed)."""
     if "sweep_state" not in old:
         return None
-    position, counts = [], []
-    for k, name in enumerate(plan.old_axes):
-        chunk = plan.old_chunks[k]
-        counts.append(-(-old[name].shape[0] // chunk))
+    layout = plan.old_layout
+    position = []
+    for name, chunk in zip(layout.axes, layout.chunks, strict=True):
         if name in plan.fixed:
             position.append(plan.fixed[name] // chunk)
         elif name in plan.whole:
@@ -488,7 +489,7 @@ def _old_state(plan, old, axes, match, region):
         else:  # a segmented block holds a single point of every other axis
             position.append(int(match[name][0]) // chunk)
     try:
-        state = old["sweep_state"][int(np.ravel_multi_index(position, counts))]
+        state = old["sweep_state"][int(np.ravel_multi_index(position, layout.counts))]
     except Exception:  # noqa: BLE001 - a damaged state chunk: compute the segment
         return None
     return None if np.isnan(state).all() else state
