@@ -38,6 +38,7 @@ __all__ = [
 POINT_PENDING, POINT_OK, POINT_FAILED = 0, 1, 2
 SPEED_AXES = ("mesh_frequency", "input_speed")  # the time domain's sweep axis, one of
 SYSTEM_AXIS = "system"
+MESH_LABELS = (("sun", "sun-planet"), ("ring", "ring-planet"))  # mesh type, its name
 # Parameters of a gear system, stated in a spec or a system file.
 SYSTEM_PARAMETERS = parameters_with_role("model", "drawing")
 
@@ -264,7 +265,7 @@ class PerturbationMethod(Method):
         ),
         *(
             out
-            for mesh, label in (("sun", "sun-planet"), ("ring", "ring-planet"))
+            for mesh, label in MESH_LABELS
             for out in (
                 Output(
                     f"{mesh}_mesh_force_amplitude",
@@ -372,7 +373,7 @@ HISTORY_LIMIT = 2_000_000_000  # bytes of waveforms a store may hold (uncompress
 def _history_outputs(along: str, where: str) -> tuple[Output, ...]:
     """Waveforms along `along` (`time` or `mesh_position`), per planet where it applies."""
     out = [Output("sun_rotation_history", "m", f"sun rotational deflection u_s {where}", (along,))]
-    for mesh, label in (("sun", "sun-planet"), ("ring", "ring-planet")):
+    for mesh, label in MESH_LABELS:
         out += [
             Output(
                 f"{mesh}_mesh_deflection_history",
@@ -439,7 +440,7 @@ def check_history_size(spec, method) -> None:
 def _mesh_outputs() -> tuple[Output, ...]:
     """Per mesh type: dynamic mesh force, dynamic factor, DTE and its mesh orders."""
     out = []
-    for mesh, label in (("sun", "sun-planet"), ("ring", "ring-planet")):
+    for mesh, label in MESH_LABELS:
         out += [
             Output(
                 f"{mesh}_mesh_force_peak",
@@ -841,7 +842,7 @@ class StaticMethod(Method):
                 "N",
                 f"largest static {label} mesh force over one mesh cycle and the planets",
             )
-            for mesh, label in (("sun", "sun-planet"), ("ring", "ring-planet"))
+            for mesh, label in MESH_LABELS
         ),
         *(
             Output(
@@ -850,7 +851,7 @@ class StaticMethod(Method):
                 f"largest static {label} mesh force of each planet over one mesh cycle",
                 ("planet",),
             )
-            for mesh, label in (("sun", "sun-planet"), ("ring", "ring-planet"))
+            for mesh, label in MESH_LABELS
         ),
         Output(
             "planet_bearing_load_mean",
