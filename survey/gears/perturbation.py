@@ -337,16 +337,20 @@ class PerturbationSolution:
         P_n = k_0 b_n . x_s - A F^(0), x_s the static deflection of K0 x_s = F + E^(0)
         and k_0 the mean stiffness in K0, so the sun meshes balance the input torque.
         """
-        return {m: np.stack(list(self._planet_mean_forces(m, **relief)), axis=-1) for m in MESHES}
+        excited = self._excited(**relief)
+        return {m: np.stack(list(self._planet_mean_forces(m, excited)), axis=-1) for m in MESHES}
 
-    def _planet_mean_forces(self, mesh: str, **relief):
-        """P_n of each planet's `mesh` mesh in turn [N], broadcast over the relief
-        arguments: one planet at a time keeps the arrays the size of the survey block
-        (a (..., N) array of a large block costs ten times the arithmetic)."""
+    def _excited(self, **relief) -> dict[str, np.ndarray]:
+        """A_e F_e^(0) of each mesh type e, broadcast over the relief arguments."""
         amounts, slopes = self._amounts_and_slopes(**relief)
+        return {e: amounts[e] * slopes[e][0] for e in MESHES}
+
+    def _planet_mean_forces(self, mesh: str, excited: dict):
+        """P_n of each planet's `mesh` mesh in turn [N] from `_excited`: one planet at
+        a time keeps the arrays the size of the survey block (a (..., N) array of a
+        large block costs ten times the arithmetic)."""
         b, k0 = self._b[mesh], self._k0[mesh]
         static = k0 * (b @ self._x_torque)  # (N,)
-        excited = {e: amounts[e] * slopes[e][0] for e in MESHES}
         unit = {e: k0 * (b @ self._x_unit[e]) for e in MESHES}
         for n in range(static.size):
             yield static[n] + sum(excited[e] * unit[e][n] for e in MESHES) - excited[mesh]
@@ -368,12 +372,13 @@ class PerturbationSolution:
         swing below at zero but leaves the peak P_n + amplitude.
         """
         a = np.asarray(self.peak_modal_amplitude(damping_ratio, **relief))
+        excited = self._excited(**relief)
         out = {}
         for m in MESHES:
             swing = self._k0[m] * np.abs(self._b[m] @ self._v)  # (N,) per unit amplitude
             out[f"{m}_mesh_force_amplitude"] = a * swing.max()
             peak = mean_peak = -np.inf
-            for n, mean in enumerate(self._planet_mean_forces(m, **relief)):
+            for n, mean in enumerate(self._planet_mean_forces(m, excited)):
                 peak = np.maximum(peak, mean + a * swing[n])
                 mean_peak = np.maximum(mean_peak, mean)
             out[f"{m}_dynamic_factor"] = peak / mean_peak
