@@ -12,6 +12,7 @@ import xarray as xr
 from survey.analysis.design import design
 from survey.cli import main
 from survey.engine.spec import load_spec, load_suite
+from tests.store_references import differences, reference
 
 PIPELINES = Path(__file__).parents[1] / "pipelines"
 SPECS = sorted(
@@ -109,6 +110,8 @@ def test_pipeline_runs_reduced_and_reports(path, tmp_path, monkeypatch):
         if v.endswith(("_peak", "_rms")) and not v.startswith("perturbation_")
     ]
     assert outputs and all(np.isfinite(ds[v].values).all() for v in outputs)
+    # bit for bit the store the code wrote before its redesign (tests/store_references.py)
+    assert differences(f"reduced/{path.stem}", store) == []
     assert main(["report", str(store)]) == 0
     out = Path(str(store) + ".report")
     assert (out / "summary.md").read_text().startswith(f"# {full.name}")
@@ -179,6 +182,14 @@ def test_design_pipeline_runs(path, tmp_path):
     out = tmp_path / "design"
     assert main(["design", str(path), "--out", str(out), "--no-check"]) == 0
     assert (out / "design.md").is_file() and (out / "design.zarr").is_dir()
+    assert differences(f"design/{path.stem}", out / "design.zarr") == []
+
+
+@pytest.mark.parametrize("path", SPECS, ids=[p.stem for p in SPECS])
+def test_pipeline_spec_hash_is_unchanged(path):
+    """A store written by an earlier version resumes only under the same hash: every
+    shipped pipeline keeps the hash recorded in tests/data/store_references.json."""
+    assert load_spec(path).hash == reference("spec_hash")[path.stem]
 
 
 @pytest.mark.slow  # design_system1: some 20 evaluations of 8 sweeps, about 15 core-minutes

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from survey.errors import ReportError
+
 from ..engine.methods import POINT_PENDING
 from ..engine.sampling import SAMPLE
 from ..engine.store import FINISHED
@@ -40,7 +42,7 @@ _MAX_ROWS = 24
 _MAX_FIGURES = 48  # per variable; further combinations are listed in summary.md
 
 
-class PartialStore(ValueError):
+class PartialStore(ReportError):
     """The store has pending points: optima over it would be optima of a subset."""
 
 

@@ -33,6 +33,8 @@ import threading
 import time
 from pathlib import Path
 
+from survey.errors import LockError
+
 __all__ = [
     "HEARTBEAT",
     "STALE_AFTER",
@@ -54,7 +56,7 @@ UNREADABLE_AFTER = 30.0
 _TAKE_OVER_ATTEMPTS = 5
 
 
-class StoreBusy(ValueError):
+class StoreBusy(LockError):
     """Another run holds the store's lease."""
 
 

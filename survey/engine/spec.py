@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from survey.errors import InputError
+
 from ..gears import PEAK_OUTPUTS, STIFFNESS_MODELS, GearSystem, ParameterError
 from ..gears.drawing import Resolved
 from ..gears.relief_optimum import OPTIMISABLE
@@ -40,7 +42,7 @@ from .sampling import SAMPLE, SAMPLERS, draw_sample
 __all__ = ["Spec", "SpecError", "load_spec", "load_suite", "parse_spec"]
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """The spec is not valid; the message names key, value and expectation."""
 
 

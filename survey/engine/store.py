@@ -27,6 +27,8 @@ import xarray as xr
 import zarr
 from zarr.codecs import BloscCodec, Crc32cCodec
 
+from survey.errors import StoreError
+
 from .. import __version__
 from ..gears.schema import PARAMETERS
 from .blocks import BlockLayout
@@ -82,7 +84,7 @@ _UNRECORDED = ("block_seconds", "block_checksum", "block_lease")
 _DEPENDENCIES = ("numpy", "scipy", "dask", "distributed", "xarray", "zarr")
 
 
-class StoreMismatch(ValueError):
+class StoreMismatch(StoreError):
     """The store at the path was made from another spec."""
 
 

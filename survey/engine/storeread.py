@@ -15,6 +15,8 @@ from pathlib import Path
 
 import zarr
 
+from survey.errors import StoreError
+
 from .store import damaged_metadata
 
 __all__ = ["REQUIRED_ATTRS", "UnreadableStore", "check_metadata", "reading", "require_attrs"]
@@ -23,7 +25,7 @@ __all__ = ["REQUIRED_ATTRS", "UnreadableStore", "check_metadata", "reading", "re
 REQUIRED_ATTRS = ("spec_name", "spec_hash", "spec_text", "method", "n_points", "n_blocks")
 
 
-class UnreadableStore(ValueError):
+class UnreadableStore(StoreError):
     """A store, or part of it, cannot be read; the message says which part."""
 
 

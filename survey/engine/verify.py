@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 import zarr
 
+from survey.errors import StoreError
+
 from .blocks import BlockLayout
 from .store import (
     BLOCK_PENDING,
@@ -53,7 +55,7 @@ _BLOCK_ARRAYS = (
 )
 
 
-class DamagedStore(ValueError):
+class DamagedStore(StoreError):
     """The store is damaged (`survey verify` fails): its numbers cannot be trusted."""
 
 

@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from survey.errors import InputError
+
 from .schema import PARAMETERS, UNIT_SLIPS, Parameter, parameters_with_role
 
 __all__ = ["MODEL_PARAMETERS", "PARAMETERS", "GearSystem", "Parameter", "ParameterError"]
@@ -37,7 +39,7 @@ _UNKNOWN_ALLOWED = (
 )
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter value breaks its rule.
 
     The message names the parameter, the value and the rule. Numbers of the rule

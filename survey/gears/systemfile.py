@@ -37,6 +37,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from survey.errors import SystemFileError
+
 from .drawing import ESTIMATES, MeshData, Resolved, resolve_system
 from .parameters import ParameterError
 from .schema import PARAMETERS, Parameter, did_you_mean
@@ -81,10 +83,6 @@ _MESH_KEYS = {
     # estimates from the drawing, no data: the choice holds for any drawing
     **{estimate: {"source"} for estimate in ESTIMATES},
 }
-
-
-class SystemFileError(ValueError):
-    """A system file or an inline [system] table is not valid; the message says where."""
 
 
 @dataclass(frozen=True, eq=False)  # compared and hashed by identity: a cache key

@@ -37,6 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from survey.errors import InputError
+
 __all__ = [
     "RING_CUTTER_TEETH",
     "ToothGeometryError",
@@ -60,7 +62,7 @@ RING_CUTTER_TEETH = 40
 _POINTS = 600
 
 
-class ToothGeometryError(ValueError):
+class ToothGeometryError(InputError):
     """A tooth that its tool cannot cut, or a tool that cannot exist.
 
     The message names the parameter, its value and what was expected, in the
