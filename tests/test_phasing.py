@@ -14,6 +14,7 @@ import pytest
 from survey.gears import preset
 from survey.gears.geometry import external_contact_ratio, internal_contact_ratio
 from survey.gears.phasing import (
+    TimingInputs,
     contact_path,
     geometric_timing,
     pitch_point_delay,
@@ -312,7 +313,7 @@ BRUTE_FORCE_CASES = {
 def test_closed_form_matches_the_rotating_outlines(case):
     d = BRUTE_FORCE_CASES[case]
     sim = brute_force_timing(d)
-    geo = geometric_timing(**d)
+    geo = geometric_timing(TimingInputs(**d))
     tol = 5e-6  # cycles; measured agreement 1e-9 (pitch passings) to 6e-7 (touches)
     assert cycle_distance(geo.pitch_delay, sim["delta"]) < tol
     assert geo.sun_contact_ratio == pytest.approx(sim["sun_contact_ratio"], abs=tol)
@@ -327,7 +328,7 @@ def test_closed_form_matches_the_rotating_outlines(case):
 
 def test_contact_ratios_agree_with_geometry_module():
     d = BRUTE_FORCE_CASES["bahk2013-2"]
-    geo = geometric_timing(**d)
+    geo = geometric_timing(TimingInputs(**d))
     rb_s, rb_p, rb_r = d["sun_base_radius"], d["planet_base_radius"], d["ring_base_radius"]
     ra_s, ra_p, ra_r = d["sun_tip_radius"], d["planet_tip_radius"], d["ring_tip_radius"]
     assert geo.sun_contact_ratio == pytest.approx(
@@ -360,7 +361,7 @@ def symmetric_paths(zp, module=2e-3, alpha=20 * DEG, addendum=1.0):
 
 @pytest.mark.parametrize("zp", range(17, 42))
 def test_standard_teeth_and_identical_paths_give_half_a_cycle_for_even_planets(zp):
-    geo = geometric_timing(**symmetric_paths(zp))
+    geo = geometric_timing(TimingInputs(**symmetric_paths(zp)))
     assert geo.approach == pytest.approx(geo.recess, rel=1e-9)  # the paths are symmetric
     expected = 0.5 if zp % 2 == 0 else 0.0
     assert cycle_distance(geo.gamma_sr / TWO_PI, expected) < 1e-12
@@ -412,7 +413,7 @@ def test_whole_pairs_of_teeth_leave_the_phase_unchanged(thickness):
     z_p where alpha_w != alpha, so the invariance holds at fixed s / p.)"""
     phase = {}
     for zp in (30, 31, 32, 36, 50):
-        geo = geometric_timing(**paths_in_cycles(zp, (0.8, 0.6), 0.75, thickness))
+        geo = geometric_timing(TimingInputs(**paths_in_cycles(zp, (0.8, 0.6), 0.75, thickness)))
         assert geo.approach == pytest.approx((0.8, 0.6), rel=1e-9)
         assert geo.recess == pytest.approx((0.75, 0.8), rel=1e-9)
         phase[zp] = geo.gamma_sr / TWO_PI
@@ -442,16 +443,16 @@ def test_pitch_point_delay_of_standard_teeth():
 @pytest.mark.parametrize("case", list(BRUTE_FORCE_CASES))
 def test_reversed_torque_is_the_mirror_image_run_backwards(case):
     d = BRUTE_FORCE_CASES[case]
-    forward = geometric_timing(**d)
-    backward = geometric_timing(**d, sun_drives=False)
+    forward = geometric_timing(TimingInputs(**d))
+    backward = geometric_timing(TimingInputs(**d, sun_drives=False))
     assert cycle_distance(backward.gamma_sr / TWO_PI, -forward.gamma_sr / TWO_PI) < 1e-12
     assert backward.approach == pytest.approx(forward.recess, rel=1e-12)
 
 
 def test_stated_contact_ratio_keeps_the_centres():
     d = BRUTE_FORCE_CASES["bahk2013-2"]
-    geo = geometric_timing(**d)
-    stated = geometric_timing(**d, sun_contact_ratio=1.4, ring_contact_ratio=1.7)
+    geo = geometric_timing(TimingInputs(**d))
+    stated = geometric_timing(TimingInputs(**d, sun_contact_ratio=1.4, ring_contact_ratio=1.7))
     assert stated.sun_contact_ratio == pytest.approx(1.4)
     assert stated.ring_contact_ratio == pytest.approx(1.7)
     assert stated.gamma_sr == pytest.approx(geo.gamma_sr, abs=1e-12)
@@ -477,9 +478,11 @@ def test_thickness_moves_with_the_involute_function():
 def test_invalid_drawings_are_refused():
     d = BRUTE_FORCE_CASES["standard, even planet"]
     with pytest.raises(ValueError, match="contact ratio"):
-        geometric_timing(**{**d, "planet_tip_radius": d["planet_base_radius"] * 1.001})
+        geometric_timing(
+            TimingInputs(**{**d, "planet_tip_radius": d["planet_base_radius"] * 1.001})
+        )
     with pytest.raises(ValueError, match="base radius"):
-        geometric_timing(**{**d, "sun_base_radius": d["sun_base_radius"] * 1.01})
+        geometric_timing(TimingInputs(**{**d, "sun_base_radius": d["sun_base_radius"] * 1.01}))
     with pytest.raises(ValueError, match="interference"):
         contact_path(
             "sun",
@@ -491,9 +494,11 @@ def test_invalid_drawings_are_refused():
             pressure_angle=d["sun_pressure_angle"],
         )
     with pytest.raises(ValueError, match="thickness"):
-        geometric_timing(**d, planet_thickness_sun=1e-3)  # one of the two thicknesses
+        geometric_timing(
+            TimingInputs(**d, planet_thickness_sun=1e-3)
+        )  # one of the two thicknesses
     with pytest.raises(ValueError, match="circular pitch"):
-        geometric_timing(**d, planet_thickness_sun=7e-3, planet_thickness_ring=3e-3)
+        geometric_timing(TimingInputs(**d, planet_thickness_sun=7e-3, planet_thickness_ring=3e-3))
 
 
 # -- the presets (Table 2, FE) ----------------------------------------------------------
@@ -524,7 +529,9 @@ def fig2_centre_distance():
     lo, hi = 86.1e-3, 87.4e-3  # between the two standard centre distances
     for _ in range(80):
         mid = (lo + hi) / 2
-        ratio = geometric_timing(**drawing(27, 34, 96, M1, 25 * DEG, TIPS1, mid)).sun_contact_ratio
+        ratio = geometric_timing(
+            TimingInputs(**drawing(27, 34, 96, M1, 25 * DEG, TIPS1, mid))
+        ).sun_contact_ratio
         lo, hi = (mid, hi) if ratio > target else (lo, mid)
     return (lo + hi) / 2
 
@@ -550,7 +557,7 @@ def test_bahk2013_1_fig2_contact_starts_and_ends_as_the_involute_one():
     a = fig2_centre_distance()
     assert a == pytest.approx(86.66e-3, abs=0.01e-3)
     d = drawing(27, 34, 96, M1, 25 * DEG, TIPS1, a)
-    geo = geometric_timing(**d)
+    geo = geometric_timing(TimingInputs(**d))
     assert d["sun_pressure_angle"] / DEG == pytest.approx(25.82, abs=0.01)
     assert geo.sun_contact_start == pytest.approx(
         preset("bahk2013-1").sun_contact_start, abs=0.005

@@ -69,6 +69,7 @@ from dataclasses import dataclass
 
 __all__ = [
     "GeometricTiming",
+    "TimingInputs",
     "contact_path",
     "geometric_timing",
     "involute",
@@ -222,31 +223,11 @@ class GeometricTiming:
     recess: tuple[float, float]
 
 
-def geometric_timing(
-    planet_teeth: int,
-    *,
-    planet_base_radius: float,
-    planet_tip_radius: float,
-    sun_base_radius: float,
-    sun_tip_radius: float,
-    ring_base_radius: float,
-    ring_tip_radius: float,
-    sun_pressure_angle: float,
-    ring_pressure_angle: float,
-    module: float | None = None,
-    pressure_angle: float | None = None,
-    planet_profile_shift: float = 0.0,
-    planet_thickness_sun: float | None = None,
-    planet_thickness_ring: float | None = None,
-    sun_contact_ratio: float | None = None,
-    ring_contact_ratio: float | None = None,
-    sun_teeth: int | None = None,
-    ring_teeth: int | None = None,
-    sun_drives: bool = True,
-) -> GeometricTiming:
-    """Planet 1's mesh timing from drawing data.
+@dataclass(frozen=True)
+class TimingInputs:
+    """Drawing data of planet 1's two meshes, the inputs of `geometric_timing` (SI).
 
-    Parameters (SI; the keywords of `sun_ring_phase`)
+    Attributes
     ----------
     planet_teeth : z_p
     planet_base_radius, sun_base_radius, ring_base_radius : [m]
@@ -262,78 +243,56 @@ def geometric_timing(
     sun_teeth, ring_teeth : if given, checked to share the planet's base pitch
     sun_drives : True (sun input torque); False with the torque reversed
     """
-    rb_p = planet_base_radius
-    for name, teeth, base in (
-        ("sun", sun_teeth, sun_base_radius),
-        ("ring", ring_teeth, ring_base_radius),
-    ):
-        if teeth is not None and not math.isclose(
-            base / teeth, rb_p / planet_teeth, rel_tol=_RADIUS_TOLERANCE
-        ):
-            raise ValueError(
-                f"{name} base radius {base!r} m with {teeth} teeth does not share the planet's "
-                f"base pitch (planet: {rb_p!r} m, {planet_teeth} teeth): they cannot mesh"
-            )
-    r_ws = rb_p / math.cos(sun_pressure_angle)
-    r_wr = rb_p / math.cos(ring_pressure_angle)
-    if planet_thickness_sun is None and planet_thickness_ring is None:
-        if module is None or pressure_angle is None:
-            raise ValueError(
-                "the planet tooth thickness needs module and pressure_angle (with "
-                "planet_profile_shift), or planet_thickness_sun and planet_thickness_ring"
-            )
-        reference_base = planet_teeth * module * math.cos(pressure_angle) / 2
-        if not math.isclose(reference_base, rb_p, rel_tol=_RADIUS_TOLERANCE):
-            raise ValueError(
-                f"planet base radius {rb_p!r} m differs from z_p m cos(alpha) / 2 = "
-                f"{reference_base!r} m of module {module!r} m and pressure angle "
-                f"{pressure_angle!r} rad"
-            )
-        thickness = [
-            tooth_thickness(planet_teeth, module, pressure_angle, planet_profile_shift, r)
-            for r in (r_ws, r_wr)
-        ]
-    elif planet_thickness_sun is not None and planet_thickness_ring is not None:
-        thickness = [planet_thickness_sun, planet_thickness_ring]
-    else:
-        raise ValueError("give both planet_thickness_sun and planet_thickness_ring, or neither")
+
+    planet_teeth: int
+    planet_base_radius: float
+    planet_tip_radius: float
+    sun_base_radius: float
+    sun_tip_radius: float
+    ring_base_radius: float
+    ring_tip_radius: float
+    sun_pressure_angle: float
+    ring_pressure_angle: float
+    module: float | None = None
+    pressure_angle: float | None = None
+    planet_profile_shift: float = 0.0
+    planet_thickness_sun: float | None = None
+    planet_thickness_ring: float | None = None
+    sun_contact_ratio: float | None = None
+    ring_contact_ratio: float | None = None
+    sun_teeth: int | None = None
+    ring_teeth: int | None = None
+    sun_drives: bool = True
+
+    def mesh(self, mesh: str) -> tuple[float, float, float, float | None]:
+        """(base radius [m], tip radius [m], operating pressure angle [rad], stated contact
+        ratio or None) of the mating gear of `mesh` ("sun" or "ring")."""
+        return (
+            getattr(self, f"{mesh}_base_radius"),
+            getattr(self, f"{mesh}_tip_radius"),
+            getattr(self, f"{mesh}_pressure_angle"),
+            getattr(self, f"{mesh}_contact_ratio"),
+        )
+
+
+def geometric_timing(inputs: TimingInputs) -> GeometricTiming:
+    """Planet 1's mesh timing from drawing data (`TimingInputs`).
+
+    gamma_sr / 2 pi = Delta + [(R_r - A_r) - (R_s - A_s)] / 2 (mod 1), with Delta the
+    pitch-point delay and A, R the approach and recess of each mesh (module notes).
+    """
+    _check_base_pitch(inputs)
+    thickness = _planet_thickness(inputs)
     delay = pitch_point_delay(
-        planet_teeth,
-        planet_base_radius=rb_p,
-        sun_pressure_angle=sun_pressure_angle,
-        ring_pressure_angle=ring_pressure_angle,
+        inputs.planet_teeth,
+        planet_base_radius=inputs.planet_base_radius,
+        sun_pressure_angle=inputs.sun_pressure_angle,
+        ring_pressure_angle=inputs.ring_pressure_angle,
         planet_thickness_sun=thickness[0],
         planet_thickness_ring=thickness[1],
-        sun_drives=sun_drives,
+        sun_drives=inputs.sun_drives,
     )
-    paths = {}
-    for mesh, base, tip, angle, stated in (
-        ("sun", sun_base_radius, sun_tip_radius, sun_pressure_angle, sun_contact_ratio),
-        ("ring", ring_base_radius, ring_tip_radius, ring_pressure_angle, ring_contact_ratio),
-    ):
-        approach, recess = contact_path(
-            mesh,
-            planet_teeth=planet_teeth,
-            planet_base_radius=rb_p,
-            planet_tip_radius=planet_tip_radius,
-            mating_base_radius=base,
-            mating_tip_radius=tip,
-            pressure_angle=angle,
-            sun_drives=sun_drives,
-        )
-        ratio = approach + recess
-        if ratio <= 1:
-            raise ValueError(
-                f"{mesh}-planet involute contact ratio {ratio!r} is invalid: expected > 1 "
-                "(no double contact, so no double-contact centre)"
-            )
-        if stated is not None:
-            if not stated > 1:
-                raise ValueError(f"{mesh}_contact_ratio {stated!r} is invalid: expected > 1")
-            trim = (ratio - stated) / 2  # equal at both ends: the centre stays
-            approach, recess = approach - trim, recess - trim
-        paths[mesh] = (approach, recess)
-    (a_s, r_s), (a_r, r_r) = paths["sun"], paths["ring"]
+    (a_s, r_s), (a_r, r_r) = (_stated_path(inputs, mesh) for mesh in MESHES)
     phase = _cycle(delay + ((r_r - a_r) - (r_s - a_s)) / 2)
     return GeometricTiming(
         sun_contact_ratio=a_s + r_s,
@@ -347,16 +306,96 @@ def geometric_timing(
     )
 
 
+def _check_base_pitch(inputs: TimingInputs) -> None:
+    """Refuse a sun or ring whose stated tooth count does not share the planet's base pitch
+    2 pi r_b / z (meshing involutes must)."""
+    rb_p, z_p = inputs.planet_base_radius, inputs.planet_teeth
+    for name, teeth, base in (
+        ("sun", inputs.sun_teeth, inputs.sun_base_radius),
+        ("ring", inputs.ring_teeth, inputs.ring_base_radius),
+    ):
+        if teeth is not None and not math.isclose(
+            base / teeth, rb_p / z_p, rel_tol=_RADIUS_TOLERANCE
+        ):
+            raise ValueError(
+                f"{name} base radius {base!r} m with {teeth} teeth does not share the planet's "
+                f"base pitch (planet: {rb_p!r} m, {z_p} teeth): they cannot mesh"
+            )
+
+
+def _planet_thickness(inputs: TimingInputs) -> list[float]:
+    """The planet's arc tooth thickness [m] at its sun- and ring-mesh operating pitch circles
+    r_w = r_b / cos(alpha_w): stated, or of the rack-cut tooth (`tooth_thickness`)."""
+    stated = (inputs.planet_thickness_sun, inputs.planet_thickness_ring)
+    if stated[0] is not None and stated[1] is not None:
+        return list(stated)
+    if stated != (None, None):
+        raise ValueError("give both planet_thickness_sun and planet_thickness_ring, or neither")
+    z_p, module, alpha, rb_p = (
+        inputs.planet_teeth,
+        inputs.module,
+        inputs.pressure_angle,
+        inputs.planet_base_radius,
+    )
+    if module is None or alpha is None:
+        raise ValueError(
+            "the planet tooth thickness needs module and pressure_angle (with "
+            "planet_profile_shift), or planet_thickness_sun and planet_thickness_ring"
+        )
+    reference_base = z_p * module * math.cos(alpha) / 2
+    if not math.isclose(reference_base, rb_p, rel_tol=_RADIUS_TOLERANCE):
+        raise ValueError(
+            f"planet base radius {rb_p!r} m differs from z_p m cos(alpha) / 2 = "
+            f"{reference_base!r} m of module {module!r} m and pressure angle "
+            f"{alpha!r} rad"
+        )
+    pitch_radii = (
+        rb_p / math.cos(inputs.sun_pressure_angle),
+        rb_p / math.cos(inputs.ring_pressure_angle),
+    )
+    return [
+        tooth_thickness(z_p, module, alpha, inputs.planet_profile_shift, r) for r in pitch_radii
+    ]
+
+
+def _stated_path(inputs: TimingInputs, mesh: str) -> tuple[float, float]:
+    """(approach, recess) [mesh cycles] of `mesh`: the involute ones (`contact_path`), trimmed
+    equally at both ends to a stated contact ratio so the double-contact centre stays."""
+    base, tip, angle, stated = inputs.mesh(mesh)
+    approach, recess = contact_path(
+        mesh,
+        planet_teeth=inputs.planet_teeth,
+        planet_base_radius=inputs.planet_base_radius,
+        planet_tip_radius=inputs.planet_tip_radius,
+        mating_base_radius=base,
+        mating_tip_radius=tip,
+        pressure_angle=angle,
+        sun_drives=inputs.sun_drives,
+    )
+    ratio = approach + recess
+    if ratio <= 1:
+        raise ValueError(
+            f"{mesh}-planet involute contact ratio {ratio!r} is invalid: expected > 1 "
+            "(no double contact, so no double-contact centre)"
+        )
+    if stated is None:
+        return approach, recess
+    if not stated > 1:
+        raise ValueError(f"{mesh}_contact_ratio {stated!r} is invalid: expected > 1")
+    trim = (ratio - stated) / 2  # equal at both ends: the centre stays
+    return approach - trim, recess - trim
+
+
 def sun_ring_phase(planet_teeth: int, **drawing) -> float:
     """gamma_sr [rad, 2 pi = one mesh cycle, in [0, 2 pi)] from drawing data: the shift of
     the ring-planet double-contact centre behind the sun-planet one (`mesh_timing`).
 
-    Keywords as `geometric_timing`: base, tip radii and operating pressure angles of both
+    Keywords as `TimingInputs`: base, tip radii and operating pressure angles of both
     meshes, the planet tooth thickness (module, pressure_angle, planet_profile_shift, or the
     thicknesses at the two pitch circles), optional stated contact ratios and tooth counts,
     sun_drives. gamma_sr / 2 pi = Delta + [(R_r - A_r) - (R_s - A_s)] / 2 (module notes).
     """
-    return geometric_timing(planet_teeth, **drawing).gamma_sr
+    return geometric_timing(TimingInputs(planet_teeth, **drawing)).gamma_sr
 
 
 def sun_contact_start_from_geometry(planet_teeth: int, **drawing) -> float:
@@ -365,9 +404,9 @@ def sun_contact_start_from_geometry(planet_teeth: int, **drawing) -> float:
     Time origin: t = 0 when a tooth pair of planet 1's sun-planet mesh is at the
     operating pitch point; the entry is then 1 - A_s (mod 1), A_s the approach in cycles
     (after any stated sun_contact_ratio, which trims both ends equally). Keywords as
-    `geometric_timing` (the ring data are checked as well, so both take one drawing).
+    `TimingInputs` (the ring data are checked as well, so both take one drawing).
     """
-    return geometric_timing(planet_teeth, **drawing).sun_contact_start
+    return geometric_timing(TimingInputs(planet_teeth, **drawing)).sun_contact_start
 
 
 def _check_circles(mesh, rb_p, ra_p, rb_m, ra_m):
