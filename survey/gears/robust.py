@@ -282,6 +282,72 @@ def robust_relief(
     Peaks of Eq. 29 with Xi_3 affine in the amounts (Eqs. 24-29); the minimax
     methods and their tolerances are in the module notes.
     """
+    meshes, grids = _start_grids(relief, objective, starts)
+    bounds = {m: tuple((bounds or {}).get(m, DEFAULT_BOUNDS)) for m in meshes}
+    solutions, per = _mode_solutions(
+        system, modes, torque_range, weights, mesh_orders, stiffness_model
+    )
+    axes = {m: grids[m].reshape(_axis_shape(i, len(meshes))) for i, m in enumerate(meshes)}
+    pieces = _PieceSource(solutions, per, objective, tolerance_amount, tolerance_start)
+    z, u = pieces(axes)
+    # Every manufactured amount stays relieved: the "with TPM" stiffness holds throughout.
+    box = {m: (max(bounds[m][0], tolerance_amount + RELIEF_FLOOR), bounds[m][1]) for m in meshes}
+    amounts, worst, faces = _best_amounts(meshes, z, u, box, bounds, axes, pieces)
+    k, level, design, start, start_band = _recommended(meshes, grids, amounts, worst, band)
+    zk, uk = z[k], {m: u[m][k] for m in meshes}
+    curve_amounts, curve_worst, amount_band = _amount_curves(
+        meshes, zk, uk, box, faces, (worst.shape, k), (level, design)
+    )
+    grid = _best_on_grid(grid_step, bounds, box, (z, u), (zk, uk), grids, start, worst.shape)
+    return RobustDesign(
+        relief=relief,
+        amount=design,
+        start=start,
+        worst=float(worst[k]),
+        unmodified_worst=_unmodified_worst(solutions, per, objective, meshes),
+        starts=grids,
+        amounts=amounts,
+        worst_by_start=worst,
+        amount_band=amount_band,
+        start_band=start_band,
+        curve_amounts=curve_amounts,
+        curve_worst=curve_worst,
+        **grid,
+    )
+
+
+def _axis_shape(i, count):
+    """Shape putting relieved gear i's start grid on axis i of `count` grid axes."""
+    return [-1 if j == i else 1 for j in range(count)]
+
+
+def _recommended(meshes, grids, amounts, worst, band):
+    """(index k of the best start, band level, amounts [m] and starts [rad] there, and
+    {gear: (low, high)} of the starts whose worst case is within the band)."""
+    k = np.unravel_index(np.nanargmin(worst), worst.shape)
+    level = worst[k] * (1 + band)
+    near = worst <= level
+    design = {m: float(amounts[m][k]) for m in meshes}
+    start = {m: float(grids[m][k[i]]) for i, m in enumerate(meshes)}
+    start_band = {
+        m: _band(grids[m], np.any(near, axis=tuple(j for j in range(near.ndim) if j != i)),
+                 start[m])
+        for i, m in enumerate(meshes)
+    }  # fmt: skip
+    return k, level, design, start, start_band
+
+
+def _unmodified_worst(solutions, per, objective, meshes):
+    """Worst weighted peak of the unmodified gears over modes and torques (Eq. 29)."""
+    zero = {f"{m}_tpm_amount": 0.0 for m in meshes}
+    return max(
+        float(s.peaks(zeta, **zero)[objective]) * w
+        for (s, zeta), w in zip(solutions, per, strict=True)
+    )
+
+
+def _start_grids(relief, objective, starts):
+    """(relieved gears, {gear: flat start roll angles [rad]}) of a checked relief choice."""
     if relief not in RELIEFS:
         raise ParameterError(f"relief = {relief!r} is unknown: expected one of {list(RELIEFS)}")
     if objective not in PEAK_OUTPUTS:
@@ -300,8 +366,12 @@ def robust_relief(
         raise ParameterError(
             f"starts for {sorted(starts)}: expected start roll angles for {list(meshes)}"
         )
-    grids = {m: np.asarray(starts[m], dtype=float).ravel() for m in meshes}
-    bounds = {m: tuple((bounds or {}).get(m, DEFAULT_BOUNDS)) for m in meshes}
+    return meshes, {m: np.asarray(starts[m], dtype=float).ravel() for m in meshes}
+
+
+def _mode_solutions(system, modes, torque_range, weights, mesh_orders, stiffness_model):
+    """The perturbation solution (Eqs. 24-29) and damping ratio of each protected mode at
+    each end of the torque range, and the weight of each, in one order."""
     torques = tuple(torque_range) if torque_range is not None else (system.torque,)
     weights = tuple(weights) if weights is not None else (1.0,) * len(modes)
     orders = tuple(mesh_orders) if mesh_orders is not None else (1,) * len(modes)
@@ -318,50 +388,66 @@ def robust_relief(
         for (m, order), t in itertools.product(zip(modes, orders, strict=True), torques)
     ]
     per = [w for w, _ in itertools.product(weights, torques)]
-    # one grid axis per relieved gear, in the order of `meshes`
-    axes = {m: grids[m].reshape([-1 if j == i else 1 for j in range(len(meshes))])
-            for i, m in enumerate(meshes)}  # fmt: skip
-    z, u = _pieces(solutions, per, objective, axes, tolerance_amount, tolerance_start)
-    # Every manufactured amount stays relieved: the "with TPM" stiffness holds throughout.
-    box = {m: (max(bounds[m][0], tolerance_amount + RELIEF_FLOOR), bounds[m][1]) for m in meshes}
-    faces = {}  # {gear left unmodified: its pieces (z, {other gear: u})}
+    return solutions, per
+
+
+@dataclass(frozen=True)
+class _PieceSource:
+    """`_pieces` of one problem (solutions, weights, objective, tolerances) at given start
+    axes, with any gear held at a fixed amount."""
+
+    solutions: list
+    per: list
+    objective: str
+    tolerance_amount: float
+    tolerance_start: float
+
+    def __call__(self, axes, held=None):
+        return _pieces(
+            self.solutions, self.per, self.objective, axes, self.tolerance_amount,
+            self.tolerance_start, held=held,
+        )  # fmt: skip
+
+
+def _best_amounts(meshes, z, u, box, bounds, axes, pieces):
+    """(amounts {gear: per start}, worst case per start, faces) of the minimax over the
+    amounts at every start (exact for one relief, nested search for both; module notes).
+
+    faces: {gear left unmodified: its pieces (z, {other gear: u})}, for a gear whose
+    bounds start at 0 when both are relieved.
+    """
+    faces = {}
     if len(meshes) == 1:
         (mesh,) = meshes
         found, worst = _minimax(z, u[mesh], *box[mesh])
-        amounts = {mesh: found}
-    else:
-        a, b, worst = _minimax_box(z, u["sun"], u["ring"], box["sun"], box["ring"])
-        amounts = {"sun": a, "ring": b}
-        # A gear whose bounds start at 0 may also stay unmodified (amount 0, the stiffness
-        # without relief, no tolerance): the best one-relief design of the other gear,
-        # at each of its starts, competes, so "both" is never worse than either alone.
-        for m, other in (("sun", "ring"), ("ring", "sun")):
-            if bounds[m][0] > 0:
-                continue
-            face = _pieces(
-                solutions, per, objective, {other: axes[other]}, tolerance_amount,
-                tolerance_start, held={m: 0.0},
-            )  # fmt: skip
-            found, alone = _minimax(face[0], face[1][other], *box[other])
-            faces[m] = face
-            better = (alone < worst) | (np.isnan(worst) & ~np.isnan(alone))
-            worst = np.where(better, alone, worst)
-            amounts[m] = np.where(better, 0.0, amounts[m])
-            amounts[other] = np.where(better, found, amounts[other])
-    k = np.unravel_index(np.nanargmin(worst), worst.shape)
-    level = worst[k] * (1 + band)
-    near = worst <= level
-    design = {m: float(amounts[m][k]) for m in meshes}
-    start = {m: float(grids[m][k[i]]) for i, m in enumerate(meshes)}
-    start_band = {
-        m: _band(grids[m], np.any(near, axis=tuple(j for j in range(near.ndim) if j != i)),
-                 start[m])
-        for i, m in enumerate(meshes)
-    }  # fmt: skip
-    # At the recommended starts the worst case is convex in the amounts, so the band of
-    # each amount (its sublevel set, the other amount at its best) is an interval,
-    # found on a 0.01 um sampling.
-    zk, uk = z[k], {m: u[m][k] for m in meshes}
+        return {mesh: found}, worst, faces
+    a, b, worst = _minimax_box(z, u["sun"], u["ring"], box["sun"], box["ring"])
+    amounts = {"sun": a, "ring": b}
+    # A gear whose bounds start at 0 may also stay unmodified (amount 0, the stiffness
+    # without relief, no tolerance): the best one-relief design of the other gear,
+    # at each of its starts, competes, so "both" is never worse than either alone.
+    for m, other in (("sun", "ring"), ("ring", "sun")):
+        if bounds[m][0] > 0:
+            continue
+        face = pieces({other: axes[other]}, held={m: 0.0})
+        found, alone = _minimax(face[0], face[1][other], *box[other])
+        faces[m] = face
+        better = (alone < worst) | (np.isnan(worst) & ~np.isnan(alone))
+        worst = np.where(better, alone, worst)
+        amounts[m] = np.where(better, 0.0, amounts[m])
+        amounts[other] = np.where(better, found, amounts[other])
+    return amounts, worst, faces
+
+
+def _amount_curves(meshes, zk, uk, box, faces, at, band):
+    """({gear: amounts [m]}, {gear: worst case}, {gear: (low, high) of the amounts within
+    the band}) along each relieved amount at the recommended starts (index k of a grid of
+    `shape`, at = (shape, k)), the other amount at its best; band = (level, design).
+
+    There the worst case is convex in the amounts, so the band of each amount (its
+    sublevel set) is an interval, found on a 0.01 um sampling.
+    """
+    (shape, k), (level, design) = at, band
     curve_amounts, curve_worst, amount_band = {}, {}, {}
     for m in meshes:
         fine = np.arange(box[m][0], box[m][1] + _AMOUNT_STEP / 2, _AMOUNT_STEP)
@@ -370,54 +456,44 @@ def robust_relief(
             (o,) = others
             _, curve = _bisect(zk + fine[:, None] * uk[m], uk[o], *box[o])
             if o in faces:  # the other gear unmodified
-                zf, uf = (np.broadcast_to(x, worst.shape + x.shape[-1:])[k] for x in
+                zf, uf = (np.broadcast_to(x, shape + x.shape[-1:])[k] for x in
                           (faces[o][0], faces[o][1][m]))  # fmt: skip
                 curve = np.fmin(curve, _worst(zf, uf, fine))
         else:
             curve = _worst(zk, uk[m], fine)
         curve_amounts[m], curve_worst[m] = fine, curve
         amount_band[m] = _band(fine, curve <= level, design[m])
-    grid = {}
-    if grid_step is not None:
-        ladders = {m: _grid(*bounds[m], grid_step, box[m][0]) for m in meshes}
-        if len(meshes) == 1:
-            (mesh,) = meshes
-            ladder = ladders[mesh]
-            on_grid = _worst(z, u[mesh], np.broadcast_to(ladder, worst.shape + ladder.shape))
-            i, j = np.unravel_index(np.nanargmin(on_grid), on_grid.shape)
-            grid = {
-                "grid_amount": {mesh: float(ladder[j])},
-                "grid_start": {mesh: float(grids[mesh][i])},
-                "grid_worst": float(on_grid[i, j]),
-            }
-        else:  # a 2-D grid of amounts at the recommended starts
-            sun, ring = ladders["sun"], ladders["ring"]
-            w = zk + ring[:, None] * uk["ring"]  # (ring amounts, pieces)
-            on_grid = _worst(w, np.broadcast_to(uk["sun"], w.shape),
-                             np.broadcast_to(sun, (ring.size, sun.size)))  # fmt: skip
-            i, j = np.unravel_index(np.nanargmin(on_grid), on_grid.shape)
-            grid = {
-                "grid_amount": {"sun": float(sun[j]), "ring": float(ring[i])},
-                "grid_start": dict(start),
-                "grid_worst": float(on_grid[i, j]),
-            }
-    zero = {f"{m}_tpm_amount": 0.0 for m in meshes}
-    unmodified = max(
-        float(s.peaks(zeta, **zero)[objective]) * w
-        for (s, zeta), w in zip(solutions, per, strict=True)
-    )
-    return RobustDesign(
-        relief=relief,
-        amount=design,
-        start=start,
-        worst=float(worst[k]),
-        unmodified_worst=unmodified,
-        starts=grids,
-        amounts=amounts,
-        worst_by_start=worst,
-        amount_band=amount_band,
-        start_band=start_band,
-        curve_amounts=curve_amounts,
-        curve_worst=curve_worst,
-        **grid,
-    )
+    return curve_amounts, curve_worst, amount_band
+
+
+def _best_on_grid(grid_step, bounds, box, pieces, pieces_k, grids, start, shape):
+    """The best point of the equivalent amount grid of `grid_step` [m] (none if None): over
+    every start for one relief, a 2-D grid of amounts at the recommended starts for both.
+
+    pieces: (z, u) at every start, pieces_k: (z, u) at the recommended one.
+    """
+    if grid_step is None:
+        return {}
+    (z, u), (zk, uk) = pieces, pieces_k
+    meshes = tuple(grids)
+    ladders = {m: _grid(*bounds[m], grid_step, box[m][0]) for m in meshes}
+    if len(meshes) == 1:
+        (mesh,) = meshes
+        ladder = ladders[mesh]
+        on_grid = _worst(z, u[mesh], np.broadcast_to(ladder, shape + ladder.shape))
+        i, j = np.unravel_index(np.nanargmin(on_grid), on_grid.shape)
+        return {
+            "grid_amount": {mesh: float(ladder[j])},
+            "grid_start": {mesh: float(grids[mesh][i])},
+            "grid_worst": float(on_grid[i, j]),
+        }
+    sun, ring = ladders["sun"], ladders["ring"]
+    w = zk + ring[:, None] * uk["ring"]  # (ring amounts, pieces)
+    on_grid = _worst(w, np.broadcast_to(uk["sun"], w.shape),
+                     np.broadcast_to(sun, (ring.size, sun.size)))  # fmt: skip
+    i, j = np.unravel_index(np.nanargmin(on_grid), on_grid.shape)
+    return {
+        "grid_amount": {"sun": float(sun[j]), "ring": float(ring[i])},
+        "grid_start": dict(start),
+        "grid_worst": float(on_grid[i, j]),
+    }
