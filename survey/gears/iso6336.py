@@ -341,23 +341,33 @@ def single_stiffness(
     recalled (9.3.2); no public text or implementation stating it could be
     found to confirm it. x2 keeps its ISO 21771 sign for the internal gear.
     """
-    z1 = _teeth("teeth_1", teeth_1)
-    z2 = _teeth("teeth_2", teeth_2)
-    if not isinstance(internal, bool):
-        _fail("internal", internal, "True or False")
-    if internal and z2 <= z1:
-        _fail("teeth_2", z2, f"more teeth than teeth_1 = {z1} for an internal gear")
-    if load_per_face_width is None:
-        load_factor = 1.0
-    else:
-        load = _positive("load_per_face_width", load_per_face_width, "N/m")
-        load_factor = min(load / LOAD_CORRECTION_LIMIT, 1.0) ** 0.25
+    z1, z2 = _pair_teeth(teeth_1, teeth_2, internal)
+    load_factor = _load_factor(load_per_face_width)
     c_b = basic_rack_factor(dedendum_coefficient, pressure_angle)
     x1 = _real("profile_shift_1", profile_shift_1)
     x2 = _real("profile_shift_2", profile_shift_2)
     _check_fit_range(x1, x2)
     c_th = _theoretical(float(z1), math.inf if internal else float(z2), x1, x2)
     return c_th * CORRECTION_FACTOR * GEAR_BLANK_FACTOR * c_b * load_factor
+
+
+def _pair_teeth(teeth_1, teeth_2, internal):
+    """(z1, z2) [1] of a checked pair: an internal gear 2 has more teeth than gear 1."""
+    z1 = _teeth("teeth_1", teeth_1)
+    z2 = _teeth("teeth_2", teeth_2)
+    if not isinstance(internal, bool):
+        _fail("internal", internal, "True or False")
+    if internal and z2 <= z1:
+        _fail("teeth_2", z2, f"more teeth than teeth_1 = {z1} for an internal gear")
+    return z1, z2
+
+
+def _load_factor(load_per_face_width):
+    """[(F_t K_A / b) / 100 N/mm]^0.25 below 100 N/mm, else 1 (ISO 6336-1, 9.3.1)."""
+    if load_per_face_width is None:
+        return 1.0
+    load = _positive("load_per_face_width", load_per_face_width, "N/m")
+    return min(load / LOAD_CORRECTION_LIMIT, 1.0) ** 0.25
 
 
 def mesh_stiffness(single: float, contact_ratio: float) -> float:

@@ -166,6 +166,21 @@ def _check_materials(names, youngs_moduli, poisson_ratios):
             raise ToothGeometryError(f"{gear}_poisson_ratio", nu, "a number in [0, 0.5)")
 
 
+def _check_bores(names, path, inner_radii):
+    """Refuse an external gear body whose bore radius [m] is not inside its root circle:
+    the Sainsot foundation is clamped at the bore."""
+    for gear, tooth, inner in zip(names, (path.driver, path.driven), inner_radii, strict=True):
+        if not tooth.internal and not (
+            isinstance(inner, numbers.Real) and 0 < inner < tooth.root_radius
+        ):
+            raise ToothGeometryError(
+                f"{gear}_bore_diameter",
+                None if inner is None else 2 * inner,
+                f"a bore diameter in (0, the root diameter {2 * tooth.root_radius:.6g} m) [m]: "
+                "the gear body's foundation is clamped there (a solid gear: its shaft's)",
+            )
+
+
 def mesh_contact_path(
     teeth: tuple[int, int],
     module: float,
@@ -266,16 +281,7 @@ def mesh_pair_stiffness(
         rack_fillet_radius_coefficient,
         ring_cutter_teeth,
     )
-    for gear, tooth, inner in zip(names, (path.driver, path.driven), inner_radii, strict=True):
-        if not tooth.internal and not (
-            isinstance(inner, numbers.Real) and 0 < inner < tooth.root_radius
-        ):
-            raise ToothGeometryError(
-                f"{gear}_bore_diameter",
-                None if inner is None else 2 * inner,
-                f"a bore diameter in (0, the root diameter {2 * tooth.root_radius:.6g} m) [m]: "
-                "the gear body's foundation is clamped there (a solid gear: its shaft's)",
-            )
+    _check_bores(names, path, inner_radii)
     materials = tuple(zip(youngs_moduli, poisson_ratios, strict=True))
 
     def k_of(ages):
