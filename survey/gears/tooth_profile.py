@@ -210,38 +210,12 @@ def rack_generated_tooth(
             2 * tip_radius,
             "a tip circle outside the root and base circles",
         )
-    offset = math.pi * m / 4 + x * m * math.tan(a0)
-    eta_c = eta_tip + rho
-    xi_c = offset - eta_c * math.tan(a0) + rho / math.cos(a0)
-    if xi_c > math.pi * m / 2:  # past the rack tooth's middle: the two rounds overlap
-        limit = (
-            (math.pi / 4 - dedendum_coefficient * math.tan(a0)) * math.cos(a0) / (1 - math.sin(a0))
-        )
-        raise ToothGeometryError(
-            "rack_fillet_radius_coefficient",
-            rack_fillet_radius_coefficient,
-            f"at most {limit:.4g} for a basic rack of pressure angle "
-            f"{math.degrees(a0):.4g} deg and dedendum {dedendum_coefficient} m (its tip "
-            "rounds would overlap)",
-        )
-    # Tool round: outward normal angle from straight down (-pi/2) to the flank's
-    # normal (-pi + alpha_0); then the flank up to well beyond the tip.
-    theta = np.linspace(-math.pi / 2, -math.pi + a0, _POINTS)
-    normals = np.stack([np.cos(theta), np.sin(theta)])
-    round_points = np.array([xi_c, eta_c])[:, None] + rho * normals
-    eta_top = tip_radius - r + m
-    eta_flank = np.linspace(eta_c - rho * math.sin(a0), eta_top, _POINTS)[1:]
-    flank_points = np.stack([offset - eta_flank * math.tan(a0), eta_flank])
-    flank_normals = np.repeat([[-math.cos(a0)], [-math.sin(a0)]], eta_flank.size, axis=1)
-    xi, eta = np.concatenate([round_points, flank_points], axis=1)
-    n_xi, n_eta = np.concatenate([normals, flank_normals], axis=1)
-    phi = (xi - eta * n_xi / n_eta) / r
-    # Fixed frame (gear centre at 0, pitch point at (0, r)) to the gear's frame.
-    fx, fy = xi - r * phi, r + eta
-    gx = fx * np.cos(phi) + fy * np.sin(phi)
-    gy = -fx * np.sin(phi) + fy * np.cos(phi)
-    radius = np.hypot(gx, gy)
-    half_angle = np.arctan2(gx, gy)
+    offset, xi_c, eta_c = _rack_round(
+        m, a0, x, dedendum_coefficient, rack_fillet_radius_coefficient
+    )
+    radius, half_angle = _rack_generated_flank(
+        r, m, a0, (offset, xi_c, eta_c, rho), tip_radius - r + m
+    )
     _check_monotonic(radius, gear, teeth)
     radius, half_angle = _cut_at(radius, half_angle, tip_radius, keep_below=True)
     # The involute starts where the rack's round meets its flank: at depth
@@ -261,6 +235,50 @@ def rack_generated_tooth(
         internal=False,
         base_half_angle=base_half_angle,
     )
+
+
+def _rack_round(m, a0, x, dedendum_coefficient, rack_fillet_radius_coefficient):
+    """(flank offset xi at eta = 0, round centre xi_c, eta_c) [m] of the basic rack's tip
+    round in the rack frame of `rack_generated_tooth`; refuses overlapping rounds."""
+    rho = rack_fillet_radius_coefficient * m
+    offset = math.pi * m / 4 + x * m * math.tan(a0)
+    eta_c = x * m - dedendum_coefficient * m + rho
+    xi_c = offset - eta_c * math.tan(a0) + rho / math.cos(a0)
+    if xi_c > math.pi * m / 2:  # past the rack tooth's middle: the two rounds overlap
+        limit = (
+            (math.pi / 4 - dedendum_coefficient * math.tan(a0)) * math.cos(a0) / (1 - math.sin(a0))
+        )
+        raise ToothGeometryError(
+            "rack_fillet_radius_coefficient",
+            rack_fillet_radius_coefficient,
+            f"at most {limit:.4g} for a basic rack of pressure angle "
+            f"{math.degrees(a0):.4g} deg and dedendum {dedendum_coefficient} m (its tip "
+            "rounds would overlap)",
+        )
+    return offset, xi_c, eta_c
+
+
+def _rack_generated_flank(r, m, a0, tool, eta_top):
+    """(radius [m], half angle [rad]) of the gear points cut by the rack's round and flank
+    (tool = (offset, xi_c, eta_c, rho) [m], flank up to eta_top [m]), through the
+    equation of meshing phi = (xi - eta n_xi / n_eta) / r of `rack_generated_tooth`."""
+    offset, xi_c, eta_c, rho = tool
+    # Tool round: outward normal angle from straight down (-pi/2) to the flank's
+    # normal (-pi + alpha_0); then the flank up to well beyond the tip.
+    theta = np.linspace(-math.pi / 2, -math.pi + a0, _POINTS)
+    normals = np.stack([np.cos(theta), np.sin(theta)])
+    round_points = np.array([xi_c, eta_c])[:, None] + rho * normals
+    eta_flank = np.linspace(eta_c - rho * math.sin(a0), eta_top, _POINTS)[1:]
+    flank_points = np.stack([offset - eta_flank * math.tan(a0), eta_flank])
+    flank_normals = np.repeat([[-math.cos(a0)], [-math.sin(a0)]], eta_flank.size, axis=1)
+    xi, eta = np.concatenate([round_points, flank_points], axis=1)
+    n_xi, n_eta = np.concatenate([normals, flank_normals], axis=1)
+    phi = (xi - eta * n_xi / n_eta) / r
+    # Fixed frame (gear centre at 0, pitch point at (0, r)) to the gear's frame.
+    fx, fy = xi - r * phi, r + eta
+    gx = fx * np.cos(phi) + fy * np.sin(phi)
+    gy = -fx * np.sin(phi) + fy * np.cos(phi)
+    return np.hypot(gx, gy), np.arctan2(gx, gy)
 
 
 def _cutter_tooth(cutter_teeth, module, pressure_angle, addendum, rho, lowest_roll):
@@ -313,6 +331,44 @@ def _cutter_tooth(cutter_teeth, module, pressure_angle, addendum, rho, lowest_ro
     return points, np.concatenate([normals, flank_normals], axis=1), u_t
 
 
+def _cutter_setting(ring_teeth, cutter_teeth, module, pressure_angle, profile_shift):
+    """(base radii r_b,c and r_b,r [m] of cutter and ring, centre distance a_c [m],
+    operating pressure angle alpha_wc [rad]) of the shaper cutter cutting the ring at zero
+    backlash: inv(alpha_wc) = inv(alpha_0) + 2 tan(alpha_0) x_r / (z_r - z_c),
+    a_c = (r_b,r - r_b,c) / cos(alpha_wc); refuses a cutter that does not fit the ring."""
+    zr, zc, m, a0 = ring_teeth, cutter_teeth, module, pressure_angle
+    if isinstance(zc, bool) or not isinstance(zc, (int, np.integer)) or zc < 8 or zc > zr - 8:
+        raise ToothGeometryError(
+            "ring_cutter_teeth",
+            cutter_teeth,
+            f"an integer in [8, ring_teeth - 8 = {zr - 8}] (a cutter that fits the ring)",
+        )
+    rbc, rbr = zc * m / 2 * math.cos(a0), zr * m / 2 * math.cos(a0)
+    inv_w = float(involute(a0)) + 2 * math.tan(a0) * profile_shift / (zr - zc)
+    alpha_wc = brentq(lambda a: float(involute(a)) - inv_w, 1e-6, math.pi / 2 - 1e-6)
+    return rbc, rbr, (rbr - rbc) / math.cos(alpha_wc), alpha_wc
+
+
+def _cutter_generated_flank(points, normals, a_c, r_wc, zc, zr):
+    """(radius [m], half angle [rad]) of the ring points cut by the cutter's `points` with
+    outward `normals`, outward from the tip: the cutting condition
+    cross(p, n) + r_wc cos(beta + phi_c) = 0 of `shaper_generated_ring_tooth`, solved for
+    the cutter turn phi_c nearest 0, and the ring turned by phi_c z_c / z_r."""
+    cross = points[0] * normals[1] - points[1] * normals[0]
+    beta = np.arctan2(normals[1], normals[0])
+    c = np.clip(-cross / r_wc, -1.0, 1.0)
+    candidates = np.stack([np.arccos(c) - beta, -np.arccos(c) - beta])
+    candidates = (candidates + math.pi) % (2 * math.pi) - math.pi
+    phi_c = np.take_along_axis(candidates, np.argmin(np.abs(candidates), axis=0)[None], 0)[0]
+    cos_c, sin_c = np.cos(phi_c), np.sin(phi_c)
+    fx = cos_c * points[0] - sin_c * points[1]
+    fy = a_c + sin_c * points[0] + cos_c * points[1]
+    phi_r = phi_c * zc / zr
+    gx = fx * np.cos(phi_r) + fy * np.sin(phi_r)
+    gy = -fx * np.sin(phi_r) + fy * np.cos(phi_r)
+    return np.hypot(gx, gy)[::-1], (math.pi / zr - np.arctan2(gx, gy))[::-1]
+
+
 def shaper_generated_ring_tooth(
     teeth: int,
     module: float,
@@ -352,17 +408,8 @@ def shaper_generated_ring_tooth(
     """
     _check_tool(dedendum_coefficient, rack_fillet_radius_coefficient, "ring")
     zr, zc = teeth, cutter_teeth
-    if isinstance(zc, bool) or not isinstance(zc, (int, np.integer)) or zc < 8 or zc > zr - 8:
-        raise ToothGeometryError(
-            "ring_cutter_teeth",
-            cutter_teeth,
-            f"an integer in [8, ring_teeth - 8 = {zr - 8}] (a cutter that fits the ring)",
-        )
     m, a0 = module, pressure_angle
-    rbc, rbr = zc * m / 2 * math.cos(a0), zr * m / 2 * math.cos(a0)
-    inv_w = float(involute(a0)) + 2 * math.tan(a0) * profile_shift / (zr - zc)
-    alpha_wc = brentq(lambda a: float(involute(a)) - inv_w, 1e-6, math.pi / 2 - 1e-6)
-    a_c = (rbr - rbc) / math.cos(alpha_wc)
+    rbc, rbr, a_c, alpha_wc = _cutter_setting(zr, zc, m, a0, profile_shift)
     r_wc = rbc / math.cos(alpha_wc)
     root = a_c + zc * m / 2 + dedendum_coefficient * m
     if tip_radius >= root or tip_radius <= rbr:
@@ -379,20 +426,7 @@ def shaper_generated_ring_tooth(
     points, normals, u_t = _cutter_tooth(
         zc, m, a0, dedendum_coefficient * m, rack_fillet_radius_coefficient * m, lowest
     )
-    cross = points[0] * normals[1] - points[1] * normals[0]
-    beta = np.arctan2(normals[1], normals[0])
-    c = np.clip(-cross / r_wc, -1.0, 1.0)
-    candidates = np.stack([np.arccos(c) - beta, -np.arccos(c) - beta])
-    candidates = (candidates + math.pi) % (2 * math.pi) - math.pi
-    phi_c = np.take_along_axis(candidates, np.argmin(np.abs(candidates), axis=0)[None], 0)[0]
-    cos_c, sin_c = np.cos(phi_c), np.sin(phi_c)
-    fx = cos_c * points[0] - sin_c * points[1]
-    fy = a_c + sin_c * points[0] + cos_c * points[1]
-    phi_r = phi_c * zc / zr
-    gx = fx * np.cos(phi_r) + fy * np.sin(phi_r)
-    gy = -fx * np.sin(phi_r) + fy * np.cos(phi_r)
-    radius = np.hypot(gx, gy)[::-1]
-    half_angle = (math.pi / zr - np.arctan2(gx, gy))[::-1]
+    radius, half_angle = _cutter_generated_flank(points, normals, a_c, r_wc, zc, zr)
     _check_monotonic(radius, "ring", zr)
     radius, half_angle = _cut_at(radius, half_angle, tip_radius, keep_below=False)
     # The involute ends (outward) where the cutter's round meets its flank.
