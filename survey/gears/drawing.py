@@ -181,10 +181,11 @@ class _Derivation:
             self.q[name] = self.value(name)
 
     def geometry(self):
+        """Base, pitch and tip circles, centre distance, operating pressure angles and
+        contact ratios of both meshes, with the rules a drawing must meet."""
         q = self.q
-        m, a0, ha = q["module"], q["pressure_angle"], q["addendum_coefficient"]
+        m, a0 = q["module"], q["pressure_angle"]
         zs, zp, zr = q["sun_teeth"], q["planet_teeth"], q["ring_teeth"]
-        xs, xp, xr = q["sun_profile_shift"], q["planet_profile_shift"], q["ring_profile_shift"]
         if zr <= zp + 2:
             raise ParameterError(
                 "ring_teeth", zr, f"more than planet_teeth + 2 = {zp + 2} (an internal ring)"
@@ -193,7 +194,26 @@ class _Derivation:
         base = {g: r * math.cos(a0) for g, r in radius.items()}
         q["sun_base_radius"] = self.choose("sun_base_radius", lambda: base["sun"])
         q["planet_base_radius"], q["ring_base_radius"] = base["planet"], base["ring"]
-        # Centre distance of each mesh from its own profile shifts (DIN 3992 / ISO 21771).
+        sun_angle, centre = self._centre_distance(base)
+        q["centre_distance"] = centre
+        sun_op = self.choose("sun_pressure_angle", lambda: sun_angle)
+        ring_op = self.choose(
+            "ring_pressure_angle", lambda: math.acos((base["ring"] - base["planet"]) / centre)
+        )
+        tip = self._tip_circles(radius, base)
+        self._check_interference(tip, base, sun_op, ring_op)
+        self._contact_ratios(tip, base, sun_op, ring_op)
+        self.tips = tip
+
+    def _centre_distance(self, base):
+        """(sun-planet operating pressure angle [rad], centre distance [m]) from the sun
+        mesh's profile shifts, refused unless the ring mesh's own shifts give the same
+        centre distance (DIN 3992 / ISO 21771: inv alpha_w = inv alpha_0 + 2 tan alpha_0
+        (x_1 + x_2) / (z_1 + z_2), the ring's with x_r - x_p over z_r - z_p)."""
+        q = self.q
+        m, a0 = q["module"], q["pressure_angle"]
+        zs, zp, zr = q["sun_teeth"], q["planet_teeth"], q["ring_teeth"]
+        xs, xp, xr = q["sun_profile_shift"], q["planet_profile_shift"], q["ring_profile_shift"]
         sun_angle = _inverse_involute(_involute(a0) + 2 * math.tan(a0) * (xs + xp) / (zs + zp))
         ring_angle = _inverse_involute(_involute(a0) + 2 * math.tan(a0) * (xr - xp) / (zr - zp))
         centre = (base["sun"] + base["planet"]) / math.cos(sun_angle)
@@ -209,11 +229,15 @@ class _Derivation:
                 f"z_r = z_s + 2 z_p = {zs + 2 * zp}, otherwise adjust ring_profile_shift or "
                 "sun_profile_shift",
             )
-        q["centre_distance"] = centre
-        sun_op = self.choose("sun_pressure_angle", lambda: sun_angle)
-        ring_op = self.choose(
-            "ring_pressure_angle", lambda: math.acos((base["ring"] - base["planet"]) / centre)
-        )
+        return sun_angle, centre
+
+    def _tip_circles(self, radius, base):
+        """{gear: tip radius [m]} (stated diameters, else r + m (h_a* + x) outside and
+        r_r - m (h_a* - x_r) for the ring), each outside its base circle; records the
+        tip roll angles of sun and ring."""
+        q = self.q
+        m, ha = q["module"], q["addendum_coefficient"]
+        xs, xp, xr = q["sun_profile_shift"], q["planet_profile_shift"], q["ring_profile_shift"]
         tip = {
             "sun": self.choose("sun_tip_diameter", lambda: 2 * (radius["sun"] + m * (ha + xs))),
             "planet": self.choose(
@@ -245,7 +269,10 @@ class _Derivation:
             "ring_tip_roll_angle",
             lambda: math.sqrt(tip["ring"] ** 2 - base["ring"] ** 2) / base["ring"],
         )
-        # Involute interference: every contact must begin outside both base circles.
+        return tip
+
+    def _check_interference(self, tip, base, sun_op, ring_op):
+        """Involute interference: every contact must begin outside both base circles."""
         sun_line = (base["sun"] + base["planet"]) / math.cos(sun_op) * math.sin(sun_op)
         ring_line = (base["ring"] - base["planet"]) / math.cos(ring_op) * math.sin(ring_op)
         reach = {g: math.sqrt(tip[g] ** 2 - base[g] ** 2) for g in tip}
@@ -261,6 +288,11 @@ class _Derivation:
                     "no involute interference: this tip reaches past the mating gear's "
                     "base circle (a smaller tip diameter or more profile shift)",
                 )
+
+    def _contact_ratios(self, tip, base, sun_op, ring_op):
+        """The stated, else involute, contact ratio of each mesh (`geometry`), each > 1."""
+        q = self.q
+        zs, zr = q["sun_teeth"], q["ring_teeth"]
         self.choose(
             "sun_contact_ratio",
             lambda: external_contact_ratio(
@@ -282,7 +314,6 @@ class _Derivation:
                     "a contact ratio > 1 (a new pair must enter before the last one leaves: "
                     "larger tip diameters or a smaller pressure angle)",
                 )
-        self.tips = tip
 
     def planets(self):
         q = self.q
@@ -322,70 +353,84 @@ class _Derivation:
 
     # -- mesh stiffness -------------------------------------------------------------------
     def stiffness(self):
+        """Stiffness range, mean and source of each mesh, and the geometry pair curves
+        or measured harmonics where the model takes them."""
         q = self.q
         face = self.stated.get("face_width")
         q["face_width"] = math.nan if face is None else face
         self.tables, self.pairs = {}, {}
         self.tooth_data()
         for mesh in MESHES:
-            data = self.meshes.get(mesh)
-            given = [
-                f"{mesh}_stiffness_max" in self.stated,
-                f"{mesh}_stiffness_min" in self.stated,
-            ]
-            if any(given) and not all(given):
-                missing = f"{mesh}_stiffness_{'min' if given[0] else 'max'}"
-                raise ParameterError(missing, "missing", f"a value beside its {mesh} partner")
-            estimate = data.source if data is not None and data.source in ESTIMATES else None
-            if estimate is not None:
-                data = None  # a choice of estimate, no data
-                if face is None:
-                    raise ParameterError(
-                        "face_width", "missing", f"a value for the {estimate} mesh stiffness"
-                    )
-            geometry = data is None and not all(given) and face is not None
-            geometry = geometry and estimate != "iso6336"
-            mean_name = f"{mesh}_planet_stiffness"
-            kmin = kmax = math.nan
-            if all(given):
-                kmin, kmax = (
-                    self.stated[f"{mesh}_stiffness_min"],
-                    self.stated[f"{mesh}_stiffness_max"],
-                )
-            elif geometry:
-                self.pairs[mesh] = self._pair_curves(mesh, face, self.stated.get(mean_name))
-                kmin, kmax = contact_means(self.pairs[mesh][1])  # nominal contact zones
-            elif face is not None and q[f"{mesh}_contact_ratio"] <= 2:
-                kmin, kmax = self._iso(mesh, face)
+            data, ranged, geometry = self._stiffness_source(mesh, face)
+            kmin, kmax = self._stiffness_range(mesh, face, ranged, geometry)
             q[f"{mesh}_stiffness_min"], q[f"{mesh}_stiffness_max"] = kmin, kmax
             self.tables[mesh] = ((), ())
-            if data is not None:
-                source = data.source
-                self.tables[mesh] = (data.harmonics, data.harmonics_tpm)
-                mean = self.stated.get(mean_name, data.mean)
-            elif geometry:
-                source = "geometry"
-                mean = curve_mean(self.pairs[mesh][0])
-            else:
-                source = "rectangular" if all(given) else "iso6336"
-                mean = self.stated.get(mean_name)
-                if mean is None and not math.isnan(kmax):
-                    mean = kmin + (kmax - kmin) * (q[f"{mesh}_contact_ratio"] - 1)
-            if mean is None or (
-                data is None and math.isnan(kmax) and mean_name not in self.stated
-            ):
-                raise ParameterError(
-                    mean_name,
-                    "missing",
-                    f"a known {mesh}-planet mesh stiffness: [{mesh}_mesh_stiffness] harmonics "
-                    f"or samples with {mean_name}, {mesh}_stiffness_max and "
-                    f"{mesh}_stiffness_min, or face_width for the ISO 6336-1 estimate "
-                    "(contact ratio <= 2)",
-                )
-            if data is None and math.isnan(kmax):
-                source = "constant"  # only a mean is known
-            q[mean_name] = mean
+            source, mean = self._stiffness_mean(mesh, data, ranged, geometry, kmax)
+            q[f"{mesh}_planet_stiffness"] = mean
             q[f"{mesh}_stiffness_source"] = source
+
+    def _stiffness_source(self, mesh, face):
+        """(mesh data or None, whether min and max are stated, whether the tooth geometry
+        gives the pair curves) of `mesh`; an estimate chosen by source needs face_width."""
+        data = self.meshes.get(mesh)
+        given = [f"{mesh}_stiffness_max" in self.stated, f"{mesh}_stiffness_min" in self.stated]
+        if any(given) and not all(given):
+            missing = f"{mesh}_stiffness_{'min' if given[0] else 'max'}"
+            raise ParameterError(missing, "missing", f"a value beside its {mesh} partner")
+        estimate = data.source if data is not None and data.source in ESTIMATES else None
+        if estimate is not None:
+            data = None  # a choice of estimate, no data
+            if face is None:
+                raise ParameterError(
+                    "face_width", "missing", f"a value for the {estimate} mesh stiffness"
+                )
+        geometry = data is None and not all(given) and face is not None
+        geometry = geometry and estimate != "iso6336"
+        return data, all(given), geometry
+
+    def _stiffness_range(self, mesh, face, ranged, geometry):
+        """(k_min, k_max) [N/m] of `mesh`: stated, the geometry pair curves' means over the
+        nominal single and double contact zones, ISO 6336-1 (contact ratio <= 2) or NaN."""
+        if ranged:
+            return self.stated[f"{mesh}_stiffness_min"], self.stated[f"{mesh}_stiffness_max"]
+        if geometry:
+            stated_mean = self.stated.get(f"{mesh}_planet_stiffness")
+            self.pairs[mesh] = self._pair_curves(mesh, face, stated_mean)
+            return contact_means(self.pairs[mesh][1])  # nominal contact zones
+        if face is not None and self.q[f"{mesh}_contact_ratio"] <= 2:
+            return self._iso(mesh, face)
+        return math.nan, math.nan
+
+    def _stiffness_mean(self, mesh, data, ranged, geometry, kmax):
+        """(stiffness source, mean mesh stiffness [N/m]) of `mesh`; refused when nothing
+        gives the mean. A rectangular wave's mean is k_min + (k_max - k_min) (cr - 1)."""
+        q = self.q
+        mean_name = f"{mesh}_planet_stiffness"
+        if data is not None:
+            source = data.source
+            self.tables[mesh] = (data.harmonics, data.harmonics_tpm)
+            mean = self.stated.get(mean_name, data.mean)
+        elif geometry:
+            source = "geometry"
+            mean = curve_mean(self.pairs[mesh][0])
+        else:
+            source = "rectangular" if ranged else "iso6336"
+            mean = self.stated.get(mean_name)
+            if mean is None and not math.isnan(kmax):
+                kmin = q[f"{mesh}_stiffness_min"]
+                mean = kmin + (kmax - kmin) * (q[f"{mesh}_contact_ratio"] - 1)
+        if mean is None or (data is None and math.isnan(kmax) and mean_name not in self.stated):
+            raise ParameterError(
+                mean_name,
+                "missing",
+                f"a known {mesh}-planet mesh stiffness: [{mesh}_mesh_stiffness] harmonics "
+                f"or samples with {mean_name}, {mesh}_stiffness_max and "
+                f"{mesh}_stiffness_min, or face_width for the ISO 6336-1 estimate "
+                "(contact ratio <= 2)",
+            )
+        if data is None and math.isnan(kmax):
+            source = "constant"  # only a mean is known
+        return source, mean
 
     def tooth_data(self):
         """Cutting tools and materials of the teeth (recorded whichever source is used):

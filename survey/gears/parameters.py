@@ -103,30 +103,40 @@ class _GearSystemChecks:
 
     def __post_init__(self):
         for name, p in MODEL_PARAMETERS.items():
-            value = getattr(self, name)
-            if p.kind == "angles":
-                continue
-            if p.kind == "bool":
-                if not isinstance(value, bool | np.bool_):
-                    _fail(name, value, p.rule)
-                continue
-            if p.kind == "int" and (isinstance(value, bool) or int(value) != value):
-                _fail(name, value, p.rule)
-            if isinstance(value, float) and math.isnan(value) and _may_be_nan(self, name):
-                continue
-            if not math.isfinite(float(value)) or (p.check is not None and not p.check(value)):
-                _fail(name, value, p.rule)
+            self._check_field(name, p)
         self._check_planets()
         for mesh in ("sun", "ring"):
-            kmax = getattr(self, f"{mesh}_stiffness_max")
-            kmin = getattr(self, f"{mesh}_stiffness_min")
-            if kmin > kmax:
-                _fail(f"{mesh}_stiffness_min", kmin, f"<= {mesh}_stiffness_max ({kmax:g} N/m)")
-            if getattr(self, f"{mesh}_tpm_amount") == 0 and math.isnan(
-                getattr(self, f"{mesh}_tpm_start")
-            ):
-                continue  # no relief at its default start: no shape to check (e.g. cr > 2)
-            self.check_relief_starts(mesh, np.array([getattr(self, f"{mesh}_tpm_start")]))
+            self._check_mesh(mesh)
+
+    def _check_field(self, name, p):
+        """ParameterError unless field `name` meets its schema rule (`p`); a NaN passes
+        where `_may_be_nan` allows it, planet angles are checked by `_check_planets`."""
+        value = getattr(self, name)
+        if p.kind == "angles":
+            return
+        if p.kind == "bool":
+            if not isinstance(value, bool | np.bool_):
+                _fail(name, value, p.rule)
+            return
+        if p.kind == "int" and (isinstance(value, bool) or int(value) != value):
+            _fail(name, value, p.rule)
+        if isinstance(value, float) and math.isnan(value) and _may_be_nan(self, name):
+            return
+        if not math.isfinite(float(value)) or (p.check is not None and not p.check(value)):
+            _fail(name, value, p.rule)
+
+    def _check_mesh(self, mesh):
+        """ParameterError for a stiffness range with k_min > k_max or a relief start off
+        the active profile of `mesh`."""
+        kmax = getattr(self, f"{mesh}_stiffness_max")
+        kmin = getattr(self, f"{mesh}_stiffness_min")
+        if kmin > kmax:
+            _fail(f"{mesh}_stiffness_min", kmin, f"<= {mesh}_stiffness_max ({kmax:g} N/m)")
+        if getattr(self, f"{mesh}_tpm_amount") == 0 and math.isnan(
+            getattr(self, f"{mesh}_tpm_start")
+        ):
+            return  # no relief at its default start: no shape to check (e.g. cr > 2)
+        self.check_relief_starts(mesh, np.array([getattr(self, f"{mesh}_tpm_start")]))
 
     def check_relief_starts(self, mesh: str, starts) -> None:
         """ParameterError for the first relief start [rad] of `starts` (NaN: HPSTC) that

@@ -218,45 +218,72 @@ def mesh_stiffness(s: GearSystem, mesh: str, model: str, with_tpm: bool) -> Mesh
         raise ValueError(f"mesh {mesh!r} is unknown: expected one of {MESHES}")
     if model == "system":
         model = system_model(s, mesh)
-    if model == "constant":
-        return MeshStiffness(mean=getattr(s, f"{mesh}_planet_stiffness"))
-    if model == "geometry":
-        pair = getattr(s, f"{mesh}_pair_stiffness{'_tpm' if with_tpm else ''}")
-        if pair is None:
-            raise ValueError(
-                f"stiffness model 'geometry' needs the {mesh}-planet pair stiffness from the "
-                "tooth geometry, which this system does not have"
-            )
-        return MeshStiffness(mean=curve_mean(pair), pair=pair, entry=mesh_timing(s, mesh)[1])
-    if model == "fourier":
-        table = getattr(s, f"{mesh}_harmonics_tpm" if with_tpm else f"{mesh}_harmonics")
-        if not table:
-            raise ValueError(
-                f"stiffness_model 'fourier' needs Fourier data of the {mesh}-planet mesh, "
-                "which this system does not have: expected [" + mesh + "_mesh_stiffness] "
-                "harmonics or samples in its system file, or another stiffness_model"
-            )
-        return MeshStiffness(mean=getattr(s, f"{mesh}_planet_stiffness"), table=tuple(table))
-    if model == "rectangular":
-        cr, entry = mesh_timing(s, mesh)
-        k_min, k_max = getattr(s, f"{mesh}_stiffness_min"), getattr(s, f"{mesh}_stiffness_max")
-        if math.isnan(k_max) or math.isnan(k_min):
-            raise ValueError(
-                f"stiffness_model 'rectangular' needs {mesh}_stiffness_max and "
-                f"{mesh}_stiffness_min, which this system does not have: expected them "
-                "(or face_width for the ISO 6336-1 estimate) in the system"
-            )
-        width = cr - 1
-        if width > 1:
-            raise ValueError(
-                f"parameter '{mesh}_contact_ratio' = {cr!r} is invalid for the "
-                "rectangular model: expected <= 2 (one double-contact zone)"
-            )
-        return MeshStiffness(
-            mean=k_min + (k_max - k_min) * width,
-            k_min=k_min,
-            k_max=k_max,
-            width=width,
-            centre=(entry + width / 2) % 1.0,
+    if model not in _MODEL_BUILDERS:
+        raise ValueError(
+            f"stiffness_model {model!r} is unknown: expected one of {STIFFNESS_MODELS}"
         )
-    raise ValueError(f"stiffness_model {model!r} is unknown: expected one of {STIFFNESS_MODELS}")
+    return _MODEL_BUILDERS[model](s, mesh, with_tpm)
+
+
+def _constant_stiffness(s: GearSystem, mesh: str, with_tpm: bool) -> MeshStiffness:
+    """The stated mean mesh stiffness only."""
+    return MeshStiffness(mean=getattr(s, f"{mesh}_planet_stiffness"))
+
+
+def _geometry_stiffness(s: GearSystem, mesh: str, with_tpm: bool) -> MeshStiffness:
+    """The sum of the tooth-geometry pair curve over the pairs, entering at the mesh
+    timing's entry."""
+    pair = getattr(s, f"{mesh}_pair_stiffness{'_tpm' if with_tpm else ''}")
+    if pair is None:
+        raise ValueError(
+            f"stiffness model 'geometry' needs the {mesh}-planet pair stiffness from the "
+            "tooth geometry, which this system does not have"
+        )
+    return MeshStiffness(mean=curve_mean(pair), pair=pair, entry=mesh_timing(s, mesh)[1])
+
+
+def _fourier_stiffness(s: GearSystem, mesh: str, with_tpm: bool) -> MeshStiffness:
+    """The system's harmonic table around the stated mean (Table 2 for the presets)."""
+    table = getattr(s, f"{mesh}_harmonics_tpm" if with_tpm else f"{mesh}_harmonics")
+    if not table:
+        raise ValueError(
+            f"stiffness_model 'fourier' needs Fourier data of the {mesh}-planet mesh, "
+            "which this system does not have: expected [" + mesh + "_mesh_stiffness] "
+            "harmonics or samples in its system file, or another stiffness_model"
+        )
+    return MeshStiffness(mean=getattr(s, f"{mesh}_planet_stiffness"), table=tuple(table))
+
+
+def _rectangular_stiffness(s: GearSystem, mesh: str, with_tpm: bool) -> MeshStiffness:
+    """k_max over (contact_ratio - 1) cycles centred on the double-contact centre, k_min
+    elsewhere (Section 5.4); its mean replaces the stated one."""
+    cr, entry = mesh_timing(s, mesh)
+    k_min, k_max = getattr(s, f"{mesh}_stiffness_min"), getattr(s, f"{mesh}_stiffness_max")
+    if math.isnan(k_max) or math.isnan(k_min):
+        raise ValueError(
+            f"stiffness_model 'rectangular' needs {mesh}_stiffness_max and "
+            f"{mesh}_stiffness_min, which this system does not have: expected them "
+            "(or face_width for the ISO 6336-1 estimate) in the system"
+        )
+    width = cr - 1
+    if width > 1:
+        raise ValueError(
+            f"parameter '{mesh}_contact_ratio' = {cr!r} is invalid for the "
+            "rectangular model: expected <= 2 (one double-contact zone)"
+        )
+    return MeshStiffness(
+        mean=k_min + (k_max - k_min) * width,
+        k_min=k_min,
+        k_max=k_max,
+        width=width,
+        centre=(entry + width / 2) % 1.0,
+    )
+
+
+# The builder of each stiffness model but "system" (a choice among these per mesh).
+_MODEL_BUILDERS = {
+    "constant": _constant_stiffness,
+    "geometry": _geometry_stiffness,
+    "fourier": _fourier_stiffness,
+    "rectangular": _rectangular_stiffness,
+}
