@@ -24,6 +24,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as a survey worker ha
 from _results import markdown_table, write_section  # noqa: E402
 
 from survey.gears import iso6336, system_definition  # noqa: E402
+from survey.gears.drawing import MeshData  # noqa: E402
+from survey.gears.tooth_pairs import mesh_pair_arguments  # noqa: E402
 from survey.gears.tooth_stiffness import mesh_harmonics, mesh_pair_stiffness  # noqa: E402
 
 DATA = tomllib.loads(
@@ -45,35 +47,35 @@ def best_time(fn, repeats=REPEATS) -> float:
 def main():
     preset_file = system_definition("bahk2013-1")
     stated = {k: v for k, v in preset_file.stated.items() if "_stiffness_m" not in k}
-    definition = dataclasses.replace(preset_file, stated=stated)
+    # the drawing only: the ISO 6336-1 estimate, so that resolving needs no tools (the
+    # schema's default tip round does not fit system 1's 25 deg rack)
+    iso = {m: MeshData("iso6336", (), ()) for m in ("sun", "ring")}
+    definition = dataclasses.replace(preset_file, stated=stated, meshes=iso)
     overrides = {"face_width": DATA["face_width"]}
     q = definition.resolve(overrides).quantities
     load = q["torque"] / (q["n_planets"] * q["sun_base_radius"])
 
+    # the tools and materials of tests/data/tooth_stiffness.toml (not in the paper)
+    tools = ("dedendum_coefficient", "rack_fillet_radius_coefficient", "ring_cutter_teeth")
+    system_1 = q | {name: DATA[name] for name in tools}
+    for gear in ("sun", "planet", "ring"):
+        for prop in ("youngs_modulus", "poisson_ratio"):
+            system_1[f"{gear}_{prop}"] = DATA[prop]
+
     def curves(internal):
-        gears = ("planet", "ring") if internal else ("sun", "planet")
         bores = (
             (DATA["planet_bore_radius"], None)
             if internal
             else (DATA["sun_bore_radius"], DATA["planet_bore_radius"])
         )
-        pairs = mesh_pair_stiffness(
-            teeth=tuple(q[f"{g}_teeth"] for g in gears),
-            module=q["module"],
-            pressure_angle=q["pressure_angle"],
-            profile_shifts=tuple(q[f"{g}_profile_shift"] for g in gears),
-            tip_radii=tuple(q[f"{g}_tip_diameter"] / 2 for g in gears),
-            centre_distance=q["centre_distance"],
+        arguments = mesh_pair_arguments(
+            system_1,
+            "ring" if internal else "sun",
             face_width=DATA["face_width"],
-            youngs_moduli=(DATA["youngs_modulus"],) * 2,
-            poisson_ratios=(DATA["poisson_ratio"],) * 2,
             load=load,
             inner_radii=bores,
-            internal=internal,
-            dedendum_coefficient=DATA["dedendum_coefficient"],
-            rack_fillet_radius_coefficient=DATA["rack_fillet_radius_coefficient"],
-            ring_cutter_teeth=DATA["ring_cutter_teeth"],
         )
+        pairs = mesh_pair_stiffness(**arguments)
         return [mesh_harmonics(pair, 5) for pair in pairs]
 
     def iso():

@@ -23,6 +23,7 @@ from survey.gears.tooth_deflection import (
     load_on_flank,
     tooth_compliance,
 )
+from survey.gears.tooth_pairs import mesh_drawing, mesh_pair_arguments
 from survey.gears.tooth_profile import (
     ToothGeometryError,
     involute,
@@ -34,7 +35,6 @@ from survey.gears.tooth_stiffness import (
     mesh_contact_path,
     mesh_harmonics,
     mesh_pair_stiffness,
-    mesh_stiffness_cycle,
 )
 
 DATA = tomllib.loads((Path(__file__).parent / "data" / "tooth_stiffness.toml").read_text())
@@ -52,21 +52,21 @@ def drawing():
     return definition.resolve({"face_width": S1["face_width"]}).quantities
 
 
+def system_1(q):
+    """System 1's drawing quantities with the tools and materials of
+    tests/data/tooth_stiffness.toml (not in the paper)."""
+    tools = ("dedendum_coefficient", "rack_fillet_radius_coefficient", "ring_cutter_teeth")
+    materials = {
+        f"{g}_{prop}": S1[prop]
+        for g in ("sun", "planet", "ring")
+        for prop in ("youngs_modulus", "poisson_ratio")
+    }
+    return q | {name: S1[name] for name in tools} | materials
+
+
 def geometry(q, internal):
     """The mesh_contact_path arguments of system 1's sun-planet or ring-planet mesh."""
-    gears = ("planet", "ring") if internal else ("sun", "planet")
-    return dict(
-        teeth=tuple(q[f"{g}_teeth"] for g in gears),
-        module=q["module"],
-        pressure_angle=q["pressure_angle"],
-        profile_shifts=tuple(q[f"{g}_profile_shift"] for g in gears),
-        tip_radii=tuple(q[f"{g}_tip_diameter"] / 2 for g in gears),
-        centre_distance=q["centre_distance"],
-        internal=internal,
-        dedendum_coefficient=S1["dedendum_coefficient"],
-        rack_fillet_radius_coefficient=S1["rack_fillet_radius_coefficient"],
-        ring_cutter_teeth=S1["ring_cutter_teeth"],
-    )
+    return mesh_drawing(system_1(q), "ring" if internal else "sun")
 
 
 def mesh_load(q):
@@ -80,14 +80,14 @@ def pair_curves(q, internal, face_width=None, load=None):
         if internal
         else (S1["sun_bore_radius"], S1["planet_bore_radius"])
     )
-    return mesh_pair_stiffness(
-        **geometry(q, internal),
+    arguments = mesh_pair_arguments(
+        system_1(q),
+        "ring" if internal else "sun",
         face_width=face_width or S1["face_width"],
-        youngs_moduli=(S1["youngs_modulus"],) * 2,
-        poisson_ratios=(S1["poisson_ratio"],) * 2,
         load=load or mesh_load(q),
         inner_radii=bores,
     )
+    return mesh_pair_stiffness(**arguments)
 
 
 @pytest.fixture(scope="module")
@@ -404,7 +404,7 @@ def test_exact_harmonics_agree_with_a_sampled_cycle(sun_curves):
     for pair in sun_curves:
         mean, c = mesh_harmonics(pair, 5, entry=0.2)
         t = np.arange(2**16) / 2**16
-        k = mesh_stiffness_cycle(pair, t, entry=0.2)
+        k = MeshStiffness(mean, pair=pair, entry=0.2).evaluate(t)
         sampled = np.fft.fft(k)[1:6] / t.size
         assert k.mean() == pytest.approx(mean, rel=1e-4)
         np.testing.assert_allclose(c, sampled, rtol=0, atol=1e-4 * mean)
@@ -517,10 +517,10 @@ def test_an_undercut_tooth_is_refused_naming_its_teeth():
     ],
 )
 def test_bad_material_load_and_bores_are_refused_naming_the_parameter(drawing, change, name):
-    arguments = geometry(drawing, internal=False) | dict(
+    arguments = mesh_pair_arguments(
+        system_1(drawing),
+        "sun",
         face_width=S1["face_width"],
-        youngs_moduli=(E, E),
-        poisson_ratios=(NU, NU),
         load=1e4,
         inner_radii=(S1["sun_bore_radius"], S1["planet_bore_radius"]),
     )

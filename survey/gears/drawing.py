@@ -27,8 +27,15 @@ from .parameters import MODEL_PARAMETERS, GearSystem, ParameterError
 from .phasing import sun_contact_start_from_geometry, sun_ring_phase
 from .schema import DERIVED, GEARS, PARAMETERS, REQUIRED
 from .stiffness import mesh_stiffness
-from .tooth_pairs import contact_means, curve_mean, fit_pair_curves, geometry_pair_stiffness
+from .tooth_pairs import (
+    contact_means,
+    curve_mean,
+    fit_pair_curves,
+    geometry_pair_stiffness,
+    mesh_pair_arguments,
+)
 from .tooth_profile import ToothGeometryError
+from .tooth_stiffness import MESH_GEARS
 
 __all__ = [
     "ASSEMBLY_TOLERANCE",
@@ -463,27 +470,11 @@ class _Derivation:
             load = per_face * face / math.cos(q["pressure_angle"])
         else:
             load = self.required("torque") / (q["n_planets"] * q["sun_base_radius"])
-        # driver first: the sun drives its planet, the planet the ring (carrier frame)
-        gears = ("sun", "planet") if mesh == "sun" else ("planet", "ring")
+        gears = MESH_GEARS[mesh == "ring"]  # (driver, driven)
+        bores = tuple(None if g == "ring" else self.value(f"{g}_bore_diameter") / 2 for g in gears)
         try:
             pairs = geometry_pair_stiffness(
-                mesh,
-                teeth=tuple(q[f"{g}_teeth"] for g in gears),
-                module=q["module"],
-                pressure_angle=q["pressure_angle"],
-                profile_shifts=tuple(q[f"{g}_profile_shift"] for g in gears),
-                tip_radii=tuple(self.tips[g] for g in gears),
-                centre_distance=q["centre_distance"],
-                face_width=face,
-                youngs_moduli=tuple(q[f"{g}_youngs_modulus"] for g in gears),
-                poisson_ratios=tuple(q[f"{g}_poisson_ratio"] for g in gears),
-                load=load,
-                inner_radii=tuple(
-                    None if g == "ring" else self.value(f"{g}_bore_diameter") / 2 for g in gears
-                ),
-                dedendum_coefficient=q["dedendum_coefficient"],
-                rack_fillet_radius_coefficient=q["rack_fillet_radius_coefficient"],
-                ring_cutter_teeth=q["ring_cutter_teeth"],
+                **mesh_pair_arguments(q, mesh, face_width=face, load=load, inner_radii=bores)
             )
         except ToothGeometryError as err:
             raise ParameterError(
@@ -497,7 +488,7 @@ class _Derivation:
     def _iso(self, mesh: str, face: float) -> tuple[float, float]:
         q = self.q
         load = self._stiffness_load(face)
-        first = ("sun", "planet") if mesh == "sun" else ("planet", "ring")
+        first = MESH_GEARS[mesh == "ring"]
         single = iso6336.single_stiffness(
             q[f"{first[0]}_teeth"],
             q[f"{first[1]}_teeth"],

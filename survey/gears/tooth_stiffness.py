@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .stiffness import curve_mean, pair_transform
+from .stiffness import MeshStiffness, curve_mean
 from .tooth_contact import ContactPath, contact_path
 from .tooth_deflection import fillet_foundation_compliance, hertz_stiffness, tooth_compliance
 from .tooth_profile import (
@@ -52,7 +52,6 @@ __all__ = [
     "mesh_contact_path",
     "mesh_harmonics",
     "mesh_pair_stiffness",
-    "mesh_stiffness_cycle",
     "pair_stiffness_on_path",
 ]
 
@@ -306,19 +305,11 @@ def mesh_harmonics(pair: PairStiffness, harmonics: int = 5, entry: float = 0.0):
 
     exactly for the piecewise-linear k_b (no sampling), in the repository's
     convention k(t) = k_mean + sum_l [c_l exp(j 2 pi l t) + cc]
-    (`survey.gears.stiffness`).
+    (`survey.gears.stiffness.MeshStiffness`, whose pair-curve mesh this is).
 
     Returns
     -------
     (k_mean [N/m], c [N/m], complex, l = 1..harmonics)
     """
-    l_ = np.arange(1, harmonics + 1)
-    return curve_mean(pair), np.exp(-2j * np.pi * l_ * entry) * pair_transform(pair, l_)
-
-
-def mesh_stiffness_cycle(pair: PairStiffness, t, entry: float = 0.0):
-    """k(t) = sum over pairs of k_b(t - entry + j) [N/m] at times t [mesh cycles]."""
-    t = np.asarray(t, dtype=float)
-    span = math.ceil(max(pair.end, 1.0)) + 1
-    shifts = np.arange(-span, span + 1)
-    return pair((t - entry)[..., None] + shifts).sum(axis=-1)
+    mesh = MeshStiffness(mean=curve_mean(pair), pair=pair, entry=entry)
+    return mesh.mean, mesh.harmonics(harmonics)
