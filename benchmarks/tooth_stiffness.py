@@ -23,8 +23,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as a survey worker ha
 
 from _results import markdown_table, write_section  # noqa: E402
 
-from survey.gears import iso6336, system_definition  # noqa: E402
-from survey.gears.drawing import MeshData  # noqa: E402
+from survey.gears import system_definition  # noqa: E402
+from survey.gears.drawing import MeshData, iso_estimate  # noqa: E402
 from survey.gears.tooth_pairs import mesh_pair_arguments  # noqa: E402
 from survey.gears.tooth_stiffness import mesh_harmonics, mesh_pair_stiffness  # noqa: E402
 
@@ -79,18 +79,8 @@ def main():
         return [mesh_harmonics(pair, 5) for pair in pairs]
 
     def iso():
-        for first, second, internal in (("sun", "planet", False), ("planet", "ring", True)):
-            single = iso6336.single_stiffness(
-                q[f"{first}_teeth"],
-                q[f"{second}_teeth"],
-                q[f"{first}_profile_shift"],
-                q[f"{second}_profile_shift"],
-                pressure_angle=q["pressure_angle"],
-                dedendum_coefficient=q["dedendum_coefficient"],
-                internal=internal,
-            )
-            mesh = "ring" if internal else "sun"
-            iso6336.rectangular_stiffness(single, q[f"{mesh}_contact_ratio"], DATA["face_width"])
+        for mesh in ("sun", "ring"):
+            iso_estimate(q, mesh, DATA["face_width"])
 
     timings = {
         "sun-planet curves (without and with relief, harmonics)": best_time(lambda: curves(False)),

@@ -44,6 +44,7 @@ __all__ = [
     "CENTRE_DISTANCE_TOLERANCE",
     "MeshData",
     "Resolved",
+    "iso_estimate",
     "resolve_system",
 ]
 
@@ -113,6 +114,28 @@ def resolve_system(stated: dict, meshes: dict | None = None) -> Resolved:
     ParameterError naming the parameter and the rule that fails.
     """
     return _Derivation(stated, meshes or {}).run()
+
+
+def iso_estimate(
+    quantities: dict, mesh: str, face_width: float, load_per_face_width: float | None = None
+) -> tuple[float, float]:
+    """(k_min, k_max) [N/m] of `mesh`'s rectangular wave estimated by ISO 6336-1 method B
+    (`iso6336.single_stiffness`, `iso6336.rectangular_stiffness`) from drawing quantities
+    (SI, the schema's names), over `face_width` [m] at F_t / b = `load_per_face_width`
+    [N/m] (None: at or above 100 N/mm)."""
+    q = quantities
+    driver, driven = MESH_GEARS[mesh == "ring"]
+    single = iso6336.single_stiffness(
+        q[f"{driver}_teeth"],
+        q[f"{driven}_teeth"],
+        q[f"{driver}_profile_shift"],
+        q[f"{driven}_profile_shift"],
+        pressure_angle=q["pressure_angle"],
+        dedendum_coefficient=q["dedendum_coefficient"],
+        load_per_face_width=load_per_face_width,
+        internal=mesh == "ring",
+    )
+    return iso6336.rectangular_stiffness(single, q[f"{mesh}_contact_ratio"], face_width)
 
 
 def _involute(angle):
@@ -486,20 +509,7 @@ class _Derivation:
         return fit_pair_curves(pairs, q[f"{mesh}_contact_ratio"], mean)
 
     def _iso(self, mesh: str, face: float) -> tuple[float, float]:
-        q = self.q
-        load = self._stiffness_load(face)
-        first = MESH_GEARS[mesh == "ring"]
-        single = iso6336.single_stiffness(
-            q[f"{first[0]}_teeth"],
-            q[f"{first[1]}_teeth"],
-            q[f"{first[0]}_profile_shift"],
-            q[f"{first[1]}_profile_shift"],
-            pressure_angle=q["pressure_angle"],
-            dedendum_coefficient=q["dedendum_coefficient"],
-            load_per_face_width=load,
-            internal=mesh == "ring",
-        )
-        return iso6336.rectangular_stiffness(single, q[f"{mesh}_contact_ratio"], face)
+        return iso_estimate(self.q, mesh, face, self._stiffness_load(face))
 
     # -- timing ---------------------------------------------------------------------------
     def timing(self):
