@@ -25,8 +25,9 @@ from _results import markdown_table, write_section  # noqa: E402
 
 from survey.gears import system_definition  # noqa: E402
 from survey.gears.drawing import MeshData, iso_estimate  # noqa: E402
+from survey.gears.stiffness import MeshStiffness, curve_mean  # noqa: E402
 from survey.gears.tooth_pairs import mesh_pair_arguments  # noqa: E402
-from survey.gears.tooth_stiffness import mesh_harmonics, mesh_pair_stiffness  # noqa: E402
+from survey.gears.tooth_stiffness import mesh_pair_stiffness  # noqa: E402
 
 DATA = tomllib.loads(
     (Path(__file__).parents[1] / "tests" / "data" / "tooth_stiffness.toml").read_text()
@@ -76,7 +77,7 @@ def main():
             inner_radii=bores,
         )
         pairs = mesh_pair_stiffness(**arguments)
-        return [mesh_harmonics(pair, 5) for pair in pairs]
+        return [MeshStiffness(curve_mean(p), pair=p, entry=0.0).harmonics(5) for p in pairs]
 
     def iso():
         for mesh in ("sun", "ring"):

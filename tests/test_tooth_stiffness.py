@@ -16,7 +16,7 @@ import pytest
 from survey.gears import iso6336, system_definition
 from survey.gears.drawing import MeshData
 from survey.gears.geometry import external_contact_ratio, internal_contact_ratio
-from survey.gears.stiffness import MeshStiffness
+from survey.gears.stiffness import MeshStiffness, curve_mean
 from survey.gears.tooth_deflection import (
     beam_compliance,
     hertz_stiffness,
@@ -33,7 +33,6 @@ from survey.gears.tooth_profile import (
 from survey.gears.tooth_stiffness import (
     PairStiffness,
     mesh_contact_path,
-    mesh_harmonics,
     mesh_pair_stiffness,
 )
 
@@ -392,7 +391,8 @@ def test_harmonics_of_a_constant_pair_are_the_rectangular_wave(drawing):
     # centred at (cr - 1) / 2 + entry. Tolerance: rounding.
     k, cr, entry = 4e8, 1.6, 0.185
     pair = PairStiffness(np.array([0.0, cr]), np.array([k, k]), cr, 0.0, cr)
-    mean, c = mesh_harmonics(pair, 7, entry=entry)
+    mesh = MeshStiffness(curve_mean(pair), pair=pair, entry=entry)
+    mean, c = mesh.mean, mesh.harmonics(7)
     wave = MeshStiffness(k * cr, k_min=k, k_max=2 * k, width=cr - 1, centre=entry + (cr - 1) / 2)
     assert mean == pytest.approx(k * cr, rel=1e-14)
     np.testing.assert_allclose(c, wave.harmonics(7), rtol=0, atol=1e-9 * k)
@@ -402,9 +402,10 @@ def test_exact_harmonics_agree_with_a_sampled_cycle(sun_curves):
     # Second method: the rectangle rule over 2^16 samples of k(t); the sampled sum errs by
     # about (jump) / n for each jump of the relieved curve: tolerance 1e-4 of the mean.
     for pair in sun_curves:
-        mean, c = mesh_harmonics(pair, 5, entry=0.2)
+        mesh = MeshStiffness(curve_mean(pair), pair=pair, entry=0.2)
+        mean, c = mesh.mean, mesh.harmonics(5)
         t = np.arange(2**16) / 2**16
-        k = MeshStiffness(mean, pair=pair, entry=0.2).evaluate(t)
+        k = mesh.evaluate(t)
         sampled = np.fft.fft(k)[1:6] / t.size
         assert k.mean() == pytest.approx(mean, rel=1e-4)
         np.testing.assert_allclose(c, sampled, rtol=0, atol=1e-4 * mean)
@@ -460,7 +461,7 @@ def test_standard_gears_single_pair_stiffness_is_iso_6336s_order_of_magnitude(z1
 def test_system_1_mean_stiffness_matches_table_1(sun_curves, ring_curves, mesh):
     ref = DATA["table1_mean"]
     curves = sun_curves if mesh == "sun_planet" else ring_curves
-    means = [mesh_harmonics(pair)[0] for pair in curves]
+    means = [curve_mean(pair) for pair in curves]
     for mean in means:
         assert mean == pytest.approx(ref[mesh], abs=ref["tol"])
 

@@ -23,7 +23,7 @@ from survey.gears.contact import contact_tables
 from survey.gears.matrices import lumped_model
 from survey.gears.static import pair_load, pair_ste
 from survey.gears.timedomain import TimeDomainModel, sweep_outputs
-from survey.gears.tpm_model2 import relief_excitation_tables
+from survey.gears.tpm_model2 import relief_excitation_tables_at
 
 FREQUENCIES = np.linspace(2000.0, 1700.0, 4)
 UM = 1e-6
@@ -44,7 +44,7 @@ def test_without_relief_both_models_are_the_same_equations():
 def test_excitation_is_the_ste_difference_on_the_left_hand_side_stiffness():
     system = preset("bahk2013-1").replace(sun_tpm_amount=25.4e-6)
     model = lumped_model(system)
-    tables = relief_excitation_tables(system, model, "fourier", 128)
+    tables = relief_excitation_tables_at(system, model, "fourier", np.arange(128) / 128)
     load = pair_load(system)
     relieved_tables = contact_tables(system, model, "fourier", 128)
     relieved = pair_ste(relieved_tables, load)
@@ -72,7 +72,7 @@ def test_decoupled_pair_deflects_the_relieved_ste(name, amounts):
     model = lumped_model(system)
     load = pair_load(system)
     relieved_ste = pair_ste(contact_tables(system, model, "fourier", 180), load)
-    tables = relief_excitation_tables(system, model, "fourier", 180)
+    tables = relief_excitation_tables_at(system, model, "fourier", np.arange(180) / 180)
     k, e = tables.stiffness[:, :, 0], tables.relief[:, :, 0]
     deflection = pair_ste(tables, load)  # k max(delta - e, 0) = W solved for delta
     np.testing.assert_allclose(deflection, relieved_ste, rtol=1e-9, atol=0)

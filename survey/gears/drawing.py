@@ -22,7 +22,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import iso6336
-from .geometry import double_contact_centre, external_contact_ratio, internal_contact_ratio
+from .geometry import (
+    double_contact_centre,
+    external_contact_ratio,
+    internal_contact_ratio,
+    roll_angle,
+)
 from .parameters import MODEL_PARAMETERS, GearSystem, ParameterError
 from .phasing import sun_contact_start_from_geometry, sun_ring_phase
 from .schema import DERIVED, GEARS, PARAMETERS, REQUIRED
@@ -291,14 +296,8 @@ class _Derivation:
                 "a ring tip circle outside the ring base circle (diameter {0})",
                 (2 * base["ring"],),
             )
-        self.choose(
-            "sun_tip_roll_angle",
-            lambda: math.sqrt(tip["sun"] ** 2 - base["sun"] ** 2) / base["sun"],
-        )
-        self.choose(
-            "ring_tip_roll_angle",
-            lambda: math.sqrt(tip["ring"] ** 2 - base["ring"] ** 2) / base["ring"],
-        )
+        for gear in ("sun", "ring"):
+            self.choose(f"{gear}_tip_roll_angle", lambda g=gear: roll_angle(tip[g], base[g]))
         return tip
 
     def _check_interference(self, tip, base, sun_op, ring_op):

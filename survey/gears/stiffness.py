@@ -64,7 +64,13 @@ class MeshStiffness:
         return self.pair is not None
 
     def harmonics(self, n_harmonics: int) -> np.ndarray:
-        """Complex c_l [N/m] for l = 1..n_harmonics (zero beyond a table's end)."""
+        """Complex c_l [N/m] for l = 1..n_harmonics (zero beyond a table's end).
+
+        A pair curve's mesh, a new pair entering every cycle at t = entry (+ any integer),
+        unfolds one cycle of k onto the whole age axis, so
+        c_l = exp(-j 2 pi l entry) int k_b(a) exp(-j 2 pi l a) da, exactly for the
+        piecewise-linear k_b (`pair_transform`; its mean is `curve_mean`).
+        """
         l_ = np.arange(1, n_harmonics + 1)
         if self.is_pair_curve:
             # The mesh is the pair curve repeated every cycle from `entry`, so its

@@ -36,7 +36,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .stiffness import MeshStiffness, curve_mean
 from .tooth_contact import ContactPath, contact_path
 from .tooth_deflection import fillet_foundation_compliance, hertz_stiffness, tooth_compliance
 from .tooth_profile import (
@@ -50,7 +49,6 @@ __all__ = [
     "MESH_GEARS",
     "PairStiffness",
     "mesh_contact_path",
-    "mesh_harmonics",
     "mesh_pair_stiffness",
     "pair_stiffness_on_path",
 ]
@@ -292,24 +290,3 @@ def mesh_pair_stiffness(
     on_path = np.linspace(0.0, cr, int(cr * _SAMPLES_PER_CYCLE) + 1)
     relieved = PairStiffness(on_path, k_of(on_path), cr, 0.0, cr)
     return loaded, relieved
-
-
-def mesh_harmonics(pair: PairStiffness, harmonics: int = 5, entry: float = 0.0):
-    """Mean and harmonics of the total mesh stiffness k(t) = sum over the pairs.
-
-    A new pair enters every mesh cycle, at t = entry (+ any integer) [mesh
-    cycles] in the system's time. Summing the pairs shifted by whole cycles
-    unfolds one cycle of k onto the whole age axis, so
-
-        k_mean = int k_b(a) da,   c_l = exp(-j 2 pi l entry) int k_b(a) exp(-j 2 pi l a) da
-
-    exactly for the piecewise-linear k_b (no sampling), in the repository's
-    convention k(t) = k_mean + sum_l [c_l exp(j 2 pi l t) + cc]
-    (`survey.gears.stiffness.MeshStiffness`, whose pair-curve mesh this is).
-
-    Returns
-    -------
-    (k_mean [N/m], c [N/m], complex, l = 1..harmonics)
-    """
-    mesh = MeshStiffness(mean=curve_mean(pair), pair=pair, entry=entry)
-    return mesh.mean, mesh.harmonics(harmonics)

@@ -22,24 +22,12 @@ e = 0 and k(t) max(delta, 0) = sum_b k_b max(delta, 0): the models agree.
 
 from __future__ import annotations
 
-import numpy as np
-
 from .contact import ContactTables, contact_tables_at
 from .matrices import LumpedModel
 from .parameters import GearSystem
 from .static import pair_load, pair_ste
 
-__all__ = ["TPM_MODELS", "relief_excitation_tables", "relief_excitation_tables_at"]
-
-TPM_MODELS = (1, 2)
-
-
-def relief_excitation_tables(
-    system: GearSystem, model: LumpedModel, stiffness_model: str, samples: int
-) -> ContactTables:
-    """Model-2 tables at `samples` equally spaced mesh phases j / samples in [0, 1)."""
-    phases = np.arange(samples) / samples
-    return relief_excitation_tables_at(system, model, stiffness_model, phases)
+__all__ = ["relief_excitation_tables_at"]
 
 
 def relief_excitation_tables_at(
