@@ -93,7 +93,7 @@ def test_entries_and_exits_are_the_jump_instants():
 )
 def test_one_sided_limits_at_a_jump_count_the_pairs_on_each_side(mesh, instant, before, after):
     # the left limit (side -1) still has the pair that leaves, the right (+1) the one
-    # that enters: LIMIT cycles to that side
+    # that enters: `contact.LIMIT` cycles to that side
     k, _ = pair_values(SYSTEM, mesh, "constant", np.array([instant, instant]), 2, side=[-1, 1])
     assert list((k > 0).sum(axis=1)) == [before, after]
 
