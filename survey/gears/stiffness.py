@@ -73,8 +73,6 @@ class MeshStiffness:
         """
         l_ = np.arange(1, n_harmonics + 1)
         if self.is_pair_curve:
-            # The mesh is the pair curve repeated every cycle from `entry`, so its
-            # harmonic l is the curve's Fourier transform at l, shifted by the entry.
             return pair_transform(self.pair, l_) * np.exp(-2j * np.pi * l_ * self.entry)
         if self.is_rectangular:
             # c_l = dk / T int_{zone} exp(-j 2 pi l t) dt over a zone of `width` cycles.
