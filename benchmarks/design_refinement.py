@@ -22,7 +22,7 @@ import xarray as xr
 from _results import markdown_table, write_section
 
 from survey.analysis.design import design
-from survey.engine.spec import load_spec
+from survey.spec.model import load_spec
 
 SPEC = Path(__file__).parents[1] / "pipelines" / "design_system1.toml"
 UM = 1e-6

@@ -26,7 +26,7 @@ from _results import markdown_table, write_section  # noqa: E402
 
 from survey.engine.blocks import MAX_BLOCKS, plan_blocks  # noqa: E402
 from survey.engine.methods import METHODS  # noqa: E402
-from survey.engine.spec import parse_spec  # noqa: E402
+from survey.spec.model import parse_spec  # noqa: E402
 
 
 def grid_spec(name, method, first, second):

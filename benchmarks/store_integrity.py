@@ -25,9 +25,9 @@ from _results import write_section
 from survey.engine.lock import StoreLock
 from survey.engine.methods import METHODS
 from survey.engine.run import prepare, run_survey
-from survey.engine.spec import Spec
 from survey.engine.store import BLOCK_DONE, write_block
 from survey.engine.verify import verify
+from survey.spec.model import Spec
 
 REPEATS = 5
 SPEC = {

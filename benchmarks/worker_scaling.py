@@ -20,7 +20,7 @@ from _results import markdown_table, write_section  # noqa: E402
 
 from survey.engine.blocks import plan_blocks  # noqa: E402
 from survey.engine.methods import METHODS  # noqa: E402
-from survey.engine.spec import parse_spec  # noqa: E402
+from survey.spec.model import parse_spec  # noqa: E402
 
 WORKERS = (1, 2)
 LOADS = ((8, 2), (24, 1))  # (relief amounts = blocks, repeats)

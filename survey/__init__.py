@@ -21,8 +21,8 @@ except PackageNotFoundError:  # running from a source tree without installation
 _LAZY = {
     "run": "survey.api",
     "open_store": "survey.api",
-    "Spec": "survey.engine.spec",
-    "SpecError": "survey.engine.spec",
+    "Spec": "survey.spec.model",
+    "SpecError": "survey.errors",
     "StoreMismatch": "survey.engine.store",
     "StoreBusy": "survey.engine.lock",
     "PartialStore": "survey.analysis.report",

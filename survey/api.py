@@ -16,7 +16,8 @@ from pathlib import Path
 
 from .analysis.report import open_store as _open_store
 from .engine.run import run_survey
-from .engine.spec import Spec, SpecError, load_spec
+from .errors import SpecError
+from .spec.model import Spec, load_spec
 
 __all__ = ["as_spec", "open_store", "run"]
 

@@ -16,7 +16,6 @@ from . import __version__
 from .engine.guards import MAX_POINTS, SizeLimits
 from .engine.lock import StoreBusy, StoreLock, describe_holder, read_lease
 from .engine.run import prepare, run_survey
-from .engine.spec import SpecError, load_suite
 from .engine.store import (
     BLOCK_MEANINGS,
     RESULTS_VERSION,
@@ -24,6 +23,8 @@ from .engine.store import (
     read_block_status,
     results_version,
 )
+from .errors import SpecError
+from .spec.model import load_suite
 
 __all__ = ["main"]
 

@@ -16,6 +16,10 @@ class InputError(SurveyError):
     """A spec, a parameter value or a gear drawing is not valid (nothing is written)."""
 
 
+class SpecError(InputError):
+    """The spec is not valid; the message names key, value and expectation."""
+
+
 class SystemFileError(InputError):
     """A system file or an inline [system] table is not valid; the message says where."""
 

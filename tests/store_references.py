@@ -52,7 +52,7 @@ def _record() -> None:
     import tempfile
 
     from survey.cli import main
-    from survey.engine.spec import load_spec
+    from survey.spec.model import load_spec
     from tests.test_pipelines import DESIGNS, PIPELINES, SPECS, _reduced
 
     out = {}

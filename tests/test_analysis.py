@@ -10,7 +10,7 @@ import xarray as xr
 
 from survey.analysis import elasticities, global_sensitivity, optimum, ste_vs_dynamic
 from survey.analysis.figures import plot_map, plot_response, plot_ste_vs_dynamic, plot_sweep
-from survey.engine.sampling import SAMPLE, draw_sample
+from survey.spec.sampling import SAMPLE, draw_sample
 
 matplotlib.use("Agg")
 UM = 1e-6

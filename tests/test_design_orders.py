@@ -16,9 +16,9 @@ import zarr
 from survey.analysis.design import _relief, design
 from survey.analysis.design_check import Evaluation, Evaluator, check_executor, refine, scaled
 from survey.cli import main
-from survey.engine.design import design_problem
-from survey.engine.spec import load_spec
 from survey.gears.mesh_orders import NOT_EXCITED, not_excited
+from survey.spec.design import design_problem
+from survey.spec.model import load_spec
 
 DATA = Path(__file__).parent / "data"
 UM = 1e-6

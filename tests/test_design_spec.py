@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from survey.engine.design import design_problem
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
 from survey.gears import preset
 from survey.gears.modes import modes
+from survey.spec.design import design_problem
+from survey.spec.model import parse_spec
 
 BASE = """
 name = "d"

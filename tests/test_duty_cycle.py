@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from survey.engine.duty import COMBINE
 from survey.engine.run import run_survey
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
+from survey.spec.duty import COMBINE
+from survey.spec.model import parse_spec
 from tests.engine_helpers import cli
 
 BASE = """method = "timedomain"

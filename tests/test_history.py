@@ -8,9 +8,9 @@ import xarray as xr
 from engine_helpers import cli
 
 from survey.engine.methods import HISTORY_LIMIT, METHODS
-from survey.engine.spec import parse_spec
 from survey.gears import preset
 from survey.gears.stiffness import mesh_stiffness, mesh_timing, planet_delays
+from survey.spec.model import parse_spec
 
 UM = 1e-6
 SPECS = {

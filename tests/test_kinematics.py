@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from survey.engine.methods import METHODS
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
 from survey.gears import preset
 from survey.gears.kinematics import (
     MEMBERS,
@@ -19,6 +19,7 @@ from survey.gears.kinematics import (
     sun_torque,
 )
 from survey.gears.units import to_si
+from survey.spec.model import parse_spec
 
 PAIRS = [(i, f) for i, f in itertools.permutations(MEMBERS, 2)]
 

@@ -11,7 +11,7 @@ import xarray as xr
 
 from survey.analysis.design import design
 from survey.cli import main
-from survey.engine.spec import load_spec, load_suite
+from survey.spec.model import load_spec, load_suite
 from tests.store_references import differences, reference
 
 PIPELINES = Path(__file__).parents[1] / "pipelines"

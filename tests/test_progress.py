@@ -11,7 +11,7 @@ import pytest
 import survey.engine.progress as progress
 import survey.engine.run as run
 from survey.engine.progress import Progress, new_topic, reporter
-from survey.engine.spec import parse_spec
+from survey.spec.model import parse_spec
 
 # One sweep of 6 speed points, short cycles: a single block (one segment).
 SWEEP = """

@@ -9,9 +9,10 @@ import pytest
 from scipy.optimize import minimize, minimize_scalar
 
 from survey.engine.methods import METHODS
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
 from survey.gears import PerturbationSolution, preset
 from survey.gears.relief_optimum import RELIEF_FLOOR, optimal_amounts
+from survey.spec.model import parse_spec
 
 PIPELINES = Path(__file__).parents[1] / "pipelines"
 UM = 1e-6

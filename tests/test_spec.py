@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from survey.engine.methods import METHODS
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
 from survey.gears.schema import PARAMETERS
 from survey.gears.units import to_si
+from survey.spec.model import parse_spec
 
 # The contract's original parameter names (docs/spec.md): none may be renamed.
 SPEC_NAMES = """n_planets planet_angles sun_mass ring_mass carrier_mass planet_mass sun_inertia

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from survey.engine.methods import METHODS
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
 from survey.gears import preset
 from survey.gears.timedomain import STEADY_CYCLES, TimeDomainModel, sweep_outputs
+from survey.spec.model import parse_spec
 
 FREQUENCIES = np.linspace(2200.0, 1900.0, 8)
 CYCLES, RECORD = 40, 6

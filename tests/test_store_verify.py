@@ -171,8 +171,8 @@ def test_a_block_written_under_a_foreign_lease_is_found(tmp_path, stores):
     from survey.engine.blocks import BlockLayout
     from survey.engine.lock import StoreLock
     from survey.engine.methods import METHODS
-    from survey.engine.spec import load_spec
     from survey.engine.store import BLOCK_DONE, write_block
+    from survey.spec.model import load_spec
 
     spec = load_spec(stores[0])
     store = _copy(stores, tmp_path)

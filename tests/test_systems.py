@@ -17,11 +17,12 @@ from engine_helpers import values_equal, write
 
 from survey.cli import main
 from survey.engine.reference import parameters_markdown
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
 from survey.gears import load_system, modes, preset, system_definition
 from survey.gears.drawing import MeshData
 from survey.gears.geometry import double_contact_centre
 from survey.gears.schema import PARAMETERS
+from survey.spec.model import parse_spec
 
 ROOT = Path(__file__).parents[1]
 DATA = Path(__file__).parent / "data"

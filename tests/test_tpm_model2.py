@@ -17,13 +17,14 @@ import numpy as np
 import pytest
 
 from survey.engine.methods import METHODS
-from survey.engine.spec import SpecError, parse_spec
+from survey.errors import SpecError
 from survey.gears import preset
 from survey.gears.contact import contact_tables
 from survey.gears.matrices import lumped_model
 from survey.gears.static import pair_load, pair_ste
 from survey.gears.timedomain import TimeDomainModel, sweep_outputs
 from survey.gears.tpm_model2 import relief_excitation_tables
+from survey.spec.model import parse_spec
 
 FREQUENCIES = np.linspace(2000.0, 1700.0, 4)
 UM = 1e-6

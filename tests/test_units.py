@@ -12,8 +12,9 @@ import pytest
 import xarray as xr
 
 from survey.cli import main
-from survey.engine.spec import SpecError, load_spec, parse_spec
+from survey.errors import SpecError
 from survey.gears.units import to_si
+from survey.spec.model import load_spec, parse_spec
 
 QUICKSTART = str(Path(__file__).parents[1] / "pipelines" / "quickstart.toml")
 BASE = 'name = "units"\nmethod = "perturbation"\nsystem = "bahk2013-1"\n'
@@ -112,7 +113,7 @@ def test_a_store_written_with_binary_grid_steps_is_refused_with_the_way_on(
 ):
     """A store written before grid values were exact has another spec hash: refused,
     and the message says how to continue (--reuse keeps the points, --overwrite)."""
-    import survey.engine.spec as spec_module
+    import survey.spec.parser as spec_module
 
     store = tmp_path / "quickstart.zarr"
     args = ["run", QUICKSTART, "--store", str(store), "--no-progress"]

@@ -19,10 +19,8 @@ import numpy as np
 import xarray as xr
 import zarr
 
-from ..engine.design import CHECK_DEFAULTS, DesignProblem, DesignTable, design_problem
 from ..engine.lock import StoreLock
 from ..engine.schedulers import check_scheduler
-from ..engine.spec import Spec, SpecError, load_spec
 from ..engine.store import (
     RESULTS_VERSION,
     StoreMismatch,
@@ -30,9 +28,12 @@ from ..engine.store import (
     results_version,
     version_refusal,
 )
+from ..errors import SpecError
 from ..gears import PerturbationSolution
 from ..gears.robust import RobustDesign, robust_relief
 from ..gears.schema import PARAMETERS
+from ..spec.design import CHECK_DEFAULTS, DesignProblem, DesignTable, design_problem
+from ..spec.model import Spec, load_spec
 from .design_check import (
     AGREEMENT_BAND,
     CHECK_GROUP,

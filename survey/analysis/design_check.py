@@ -31,14 +31,15 @@ import numpy as np
 import xarray as xr
 import zarr
 
-from ..engine.design import DesignProblem
 from ..engine.methods import METHODS, SYSTEM_PARAMETERS
 from ..engine.run import RunSummary, prepare, run_survey
 from ..engine.schedulers import choose_scheduler, open_executor
-from ..engine.spec import Spec, SpecError
+from ..errors import SpecError
 from ..gears import PRESETS, PerturbationSolution
 from ..gears.relief_optimum import RELIEF_FLOOR
 from ..gears.schema import PARAMETERS
+from ..spec.design import DesignProblem
+from ..spec.model import Spec
 
 __all__ = [
     "AGREEMENT_BAND",

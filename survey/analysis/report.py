@@ -14,12 +14,12 @@ import xarray as xr
 from survey.errors import ReportError
 
 from ..engine.methods import POINT_PENDING
-from ..engine.sampling import SAMPLE
 from ..engine.store import FINISHED
 from ..engine.storeread import check_metadata, reading, require_attrs
 from ..engine.verify import DamagedStore, refuse_damaged
 from ..gears.mesh_orders import NOT_EXCITED
 from ..gears.schema import PARAMETERS
+from ..spec.sampling import SAMPLE
 from .figures import _DISPLAY, plot_map, plot_response, plot_sensitivity, plot_sweep, save
 from .optima import optimum
 from .sensitivity import global_sensitivity

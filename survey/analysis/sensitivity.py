@@ -8,7 +8,7 @@ import json
 import numpy as np
 import xarray as xr
 
-from ..engine.sampling import SAMPLE, analyse
+from ..spec.sampling import SAMPLE, analyse
 
 __all__ = ["elasticities", "global_sensitivity"]
 

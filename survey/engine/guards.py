@@ -9,8 +9,8 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import SpecError
 from .blocks import BlockLayout, plan_blocks
-from .spec import SpecError
 from .systems import system_variables
 
 __all__ = ["MAX_POINTS", "SizeLimits", "check_size", "check_store_path", "estimate_bytes"]

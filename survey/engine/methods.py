@@ -23,8 +23,8 @@ from ..gears.relief_optimum import optimal_amounts
 from ..gears.schema import PARAMETERS, parameters_with_role
 from ..gears.static import MESH_ORDERS, STATIC_SAMPLES, static_summary, static_waveforms
 from ..gears.stiffness import mesh_stiffness
-from .duty import COMBINE, LOAD_CASE, RULE_TEXT, combine, combined_name
-from .sampling import SAMPLE
+from ..spec.duty import COMBINE, LOAD_CASE, RULE_TEXT, combine, combined_name
+from ..spec.sampling import SAMPLE
 
 __all__ = [
     "METHODS",

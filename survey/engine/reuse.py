@@ -23,12 +23,13 @@ import numpy as np
 import zarr
 
 from .. import __version__
+from ..errors import SpecError
 from ..gears.schema import PARAMETERS
 from ..gears.systemfile import SystemFileError, load_system, system_definition
+from ..spec.model import Spec, parse_spec
+from ..spec.sampling import SAMPLE
 from .blocks import BlockLayout
 from .methods import METHODS, POINT_OK, POINT_PENDING, SYSTEM_AXIS
-from .sampling import SAMPLE
-from .spec import Spec, SpecError, parse_spec
 from .store import (
     FINISHED,
     RESULTS_VERSION,

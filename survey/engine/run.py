@@ -21,6 +21,8 @@ import numpy as np
 import zarr
 from tqdm.auto import tqdm  # a widget in Jupyter, text elsewhere
 
+from ..errors import SpecError
+from ..spec.model import Spec, load_spec, parse_spec
 from .blocks import BlockLayout, plan_blocks
 from .guards import SizeLimits, check_size, check_store_path
 from .lock import StoreLock, check_lease
@@ -28,7 +30,6 @@ from .methods import METHODS, POINT_FAILED, check_stiffness
 from .progress import Progress, new_topic, reporter
 from .reuse import compute_reusing, describe, plan_reuse
 from .schedulers import AUTO_SECONDS, check_scheduler, choose_scheduler, open_executor
-from .spec import Spec, SpecError, load_spec, parse_spec
 from .store import (
     BLOCK_DONE,
     BLOCK_FAILED,

@@ -31,11 +31,11 @@ from survey.errors import StoreError
 
 from .. import __version__
 from ..gears.schema import PARAMETERS
+from ..spec.duty import LOAD_CASE
+from ..spec.sampling import SAMPLE
 from .blocks import BlockLayout
-from .duty import LOAD_CASE
 from .lock import check_lease
 from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, SYSTEM_AXIS, BlockResult
-from .sampling import SAMPLE
 from .systems import system_variables
 
 __all__ = [

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SpecError
 from ..gears import PEAK_OUTPUTS, GearSystem, ParameterError, PerturbationSolution
 from ..gears.kinematics import mesh_frequency
 from ..gears.mesh_orders import (
@@ -137,14 +138,8 @@ class DesignTable:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
 
 
-def _fail(message: str):
-    from .spec import SpecError  # the spec module imports this one
-
-    return SpecError(message)
-
-
 def _error(key, value, expected, problem="is invalid"):
-    return _fail(f"[design] {key} = {value!r} {problem}: expected {expected}")
+    return SpecError(f"[design] {key} = {value!r} {problem}: expected {expected}")
 
 
 def _quantity(key, value, unit):
@@ -319,15 +314,15 @@ def parse_design(table, method: str, raw: dict) -> DesignTable | None:
     if table is None:
         return None
     if not isinstance(table, dict):
-        raise _fail(f"key 'design' = {table!r} is invalid: expected a table [design]")
+        raise SpecError(f"key 'design' = {table!r} is invalid: expected a table [design]")
     if method != "perturbation":
-        raise _fail(
+        raise SpecError(
             f"[design] does not apply to method {method!r}: expected method 'perturbation' "
             "(the design is made with the perturbation solution)"
         )
     clash = [k for k in ("grid", "sample", "optimise") if raw.get(k)]
     if clash:
-        raise _fail(
+        raise SpecError(
             f"[design] is given with {clash[0]!r}: expected a design spec without [grid], "
             "[sample] or optimise (the design searches amount and start itself)"
         )
@@ -488,7 +483,7 @@ def design_problem(spec) -> DesignProblem:
     try:
         solution = modal_solution(system, spec.stiffness_model)
     except ParameterError as err:
-        raise _fail(f"[parameters] {err}") from None
+        raise SpecError(f"[parameters] {err}") from None
     rotational = [
         float(f)
         for f, kind in zip(solution.frequency, solution.types, strict=True)

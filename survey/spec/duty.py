@@ -10,17 +10,13 @@ import math
 
 import numpy as np
 
+from ..errors import SpecError
+
 __all__ = ["COMBINE", "LOAD_CASE", "combine", "combined_name", "parse_duty_cycle"]
 
 LOAD_CASE = "load_case"
 _KEYS = ("torque", "input_speed", "share")
 MAX_LOAD_CASES = 1000  # each load case is a time-domain integration of every point
-
-
-def _error(message: str) -> Exception:
-    from .spec import SpecError  # the spec module imports this one
-
-    return SpecError(message)
 
 
 def parse_duty_cycle(table, method: str, convert) -> dict:
@@ -33,32 +29,32 @@ def parse_duty_cycle(table, method: str, convert) -> dict:
     if table is None:
         return {}
     if not isinstance(table, dict):
-        raise _error(f"key 'duty_cycle' = {table!r} is invalid: expected a table [duty_cycle]")
+        raise SpecError(f"key 'duty_cycle' = {table!r} is invalid: expected a table [duty_cycle]")
     if method != "timedomain":
-        raise _error(
+        raise SpecError(
             f"[duty_cycle] does not apply to method {method!r}: expected method "
             "'timedomain' (a load case is an operating point: torque and input speed)"
         )
     unknown = sorted(set(table) - set(_KEYS))
     if unknown:
-        raise _error(f"[duty_cycle] key {unknown[0]!r} is unknown: expected {list(_KEYS)}")
+        raise SpecError(f"[duty_cycle] key {unknown[0]!r} is unknown: expected {list(_KEYS)}")
     for key in _KEYS:
         if key not in table:
-            raise _error(f"[duty_cycle] key {key!r} is missing: expected a list per load case")
+            raise SpecError(f"[duty_cycle] key {key!r} is missing: expected a list per load case")
         value = table[key]
         if not isinstance(value, list) or not value:
-            raise _error(
+            raise SpecError(
                 f"[duty_cycle] {key} = {value!r} is invalid: expected a non-empty list "
                 "(one value per load case)"
             )
     lengths = {key: len(table[key]) for key in _KEYS}
     if len(set(lengths.values())) > 1:
-        raise _error(
+        raise SpecError(
             f"[duty_cycle] lists have lengths {lengths}: expected torque, input_speed and "
             "share of equal length (one entry per load case)"
         )
     if lengths["share"] > MAX_LOAD_CASES:
-        raise _error(
+        raise SpecError(
             f"[duty_cycle] has {lengths['share']} load cases: expected at most {MAX_LOAD_CASES}"
         )
     out = {
@@ -72,7 +68,7 @@ def parse_duty_cycle(table, method: str, convert) -> dict:
             or not isinstance(v, int | float)
             or not (math.isfinite(v) and v > 0)
         ):
-            raise _error(
+            raise SpecError(
                 f"[duty_cycle] share = {v!r} is invalid: expected a number > 0 (a share of "
                 "the operating time: fractions, percent or hours; normalised to sum to 1)"
             )

@@ -1,50 +1,41 @@
-"""The survey spec (TOML, docs/spec.md): read, check, normalise to SI.
+"""The checks of a survey spec (TOML, docs/spec.md): every key, read and normalised
+to SI, as the fields of a `survey.spec.model.Spec`.
 
 Every problem raises SpecError with the key, the value and what was expected;
-the CLI turns it into exit code 2 before anything is written.
+the CLI turns it into exit code 2 before anything is written. The [design],
+[duty_cycle], [sample] and optimise tables are checked in their own modules.
 """
 
 from __future__ import annotations
 
-import functools
-import hashlib
-import json
-import math
 import re
 import tomllib
-from dataclasses import dataclass, field
 from decimal import Decimal
 from pathlib import Path
 
 import numpy as np
 
-from survey.errors import InputError
-
-from ..gears import PEAK_OUTPUTS, STIFFNESS_MODELS, GearSystem, ParameterError
-from ..gears.drawing import Resolved
-from ..gears.relief_optimum import OPTIMISABLE
-from ..gears.schema import PARAMETERS, RELIEF_AMOUNT_LIMIT, did_you_mean
-from ..gears.systemfile import (
-    SystemDefinition,
-    SystemFileError,
-    convert,
-    parse_system,
-    rule_error,
-    system_definition,
-)
+from ..engine.methods import METHODS, SYSTEM_AXIS, SYSTEM_PARAMETERS
+from ..errors import SpecError, SystemFileError
+from ..gears import STIFFNESS_MODELS, ParameterError
+from ..gears.schema import PARAMETERS, did_you_mean
+from ..gears.systemfile import convert, parse_system, rule_error, system_definition
 from ..gears.units import exact
 from . import tomltext
-from .design import DesignTable, parse_design
+from .design import parse_design
 from .duty import LOAD_CASE, parse_duty_cycle
-from .methods import METHODS, SYSTEM_PARAMETERS
-from .sampling import SAMPLE, SAMPLERS, draw_sample
+from .optimise import parse_optimise
+from .sampling import SAMPLE, parse_sample
 
-__all__ = ["Spec", "SpecError", "load_spec", "load_suite", "parse_spec"]
-
-
-class SpecError(InputError):
-    """The spec is not valid; the message names key, value and expectation."""
-
+__all__ = [
+    "check_suite_entry",
+    "check_systems",
+    "dict_to_toml",
+    "exact_grid",
+    "read_spec_file",
+    "spec_fields",
+    "suite_entries",
+]
 
 _TOP_KEYS = {
     "name",
@@ -62,140 +53,9 @@ _TOP_KEYS = {
     "duty_cycle",
 }
 _NOT_AXES = {"n_planets", "planet_angles"}  # they change the model's size
-SYSTEM_AXIS = "system"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _NAME_LIMIT = 120  # the store's folder name, with ".zarr", stays well inside 255 bytes
 MAX_AXIS_VALUES = 10_000_000
-
-
-@dataclass(frozen=True)
-class Spec:
-    """A checked survey spec, all values SI.
-
-    parameters: fixed values by name; grid: axis name -> 1-D values, spec order
-    (a `system` axis holds system names); systems: name -> SystemDefinition, in
-    axis order (one entry for a single-system spec).
-    """
-
-    name: str
-    method: str
-    system: str
-    stiffness_model: str
-    parameters: dict
-    grid: dict
-    text: str = field(repr=False)
-    description: str = ""
-    sample: dict = field(default_factory=dict)  # sampled name -> values along `sample`
-    sampling: dict = field(default_factory=dict)  # method, n, seed, bounds (SI)
-    systems: dict = field(default_factory=dict, repr=False)
-    units: dict = field(default_factory=dict, repr=False)  # name -> unit as written
-    optimise: tuple = ()  # relief amounts optimised exactly (not grid axes)
-    objective: str = ""  # the output they minimise
-    optimise_bounds: dict = field(default_factory=dict)  # name -> (low, high) [m]
-    design: DesignTable | None = None  # the [design] table (survey design)
-    duty_cycle: dict = field(default_factory=dict)  # torque, input_speed, share per load case
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return tuple(len(v) for v in self.grid.values())
-
-    @property
-    def size(self) -> int:
-        return math.prod(self.shape)
-
-    @property
-    def hash(self) -> str:
-        """sha256 of the normalised content, system files resolved (comments and layout
-        do not count; an edited system file does)."""
-        content = {
-            "name": self.name,
-            "method": self.method,
-            "system": self.system,
-            "stiffness_model": self.stiffness_model,
-            "parameters": {k: _jsonable(v) for k, v in sorted(self.parameters.items())},
-            "grid": [[k, _jsonable(v)] for k, v in self.grid.items()],
-            "systems": {n: d.content() for n, d in self.systems.items()},
-        }
-        if self.optimise:  # only then: the hash of every other spec stays as it was
-            content["optimise"] = {
-                "names": list(self.optimise),
-                "objective": self.objective,
-                "bounds": {k: _jsonable(list(v)) for k, v in self.optimise_bounds.items()},
-            }
-        if self.design is not None:  # only then, as for optimise
-            content["design"] = {k: _jsonable(v) for k, v in self.design.content().items()}
-        if self.duty_cycle:  # only then, as for optimise
-            content["duty_cycle"] = {k: _jsonable(v) for k, v in self.duty_cycle.items()}
-        if self.sampling:
-            content["sample"] = {k: _jsonable(v) for k, v in sorted(self.sampling.items())}
-        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
-
-    @property
-    def system_names(self) -> tuple[str, ...]:
-        return tuple(self.systems)
-
-    @classmethod
-    def from_dict(cls, content: dict, folder: str | Path | None = None) -> Spec:
-        """Check a spec given as a dict with the keys of a spec file (docs/spec.md).
-
-        folder: where relative system-file paths start (default the working directory).
-        The dict is written as TOML first: the store keeps it as `spec_text`, exactly
-        as for a spec file.
-        """
-        return parse_spec(_dict_to_toml(content), "spec dict", folder=_folder(folder))
-
-    @classmethod
-    def from_toml(cls, text: str, folder: str | Path | None = None) -> Spec:
-        """Check a spec given as TOML text (system files relative to `folder`, default
-        the working directory)."""
-        return parse_spec(text, "spec text", folder=_folder(folder))
-
-    def to_toml(self) -> str:
-        """The spec as TOML text (as written, or as converted from a dict)."""
-        return self.text
-
-    def method_value(self, name: str):
-        """Fixed value of a method parameter (its default when not given)."""
-        return self.parameters.get(name, METHODS[self.method].parameters[name])
-
-    def resolve(self, system: str | None = None, overrides: dict | None = None) -> Resolved:
-        """The named system (the only one by default) with the spec's fixed system
-        parameters and `overrides` applied, every quantity derived."""
-        definition = self.systems[system or self.system_names[0]]
-        fixed = {k: v for k, v in self.parameters.items() if k in SYSTEM_PARAMETERS}
-        return _resolve(definition, {**fixed, **(overrides or {})})
-
-    def base_system(self, system: str | None = None) -> GearSystem:
-        """The system with the fixed system parameters applied."""
-        return self.resolve(system).system
-
-
-_CACHE_SIZE = 4096
-
-
-@functools.lru_cache(maxsize=_CACHE_SIZE)
-def _resolve_cached(definition: SystemDefinition, key: tuple) -> Resolved:
-    return definition.resolve(dict(key))
-
-
-def _resolve(definition: SystemDefinition, overrides: dict) -> Resolved:
-    key = tuple(sorted((k, _hashable(v)) for k, v in overrides.items()))
-    return _resolve_cached(definition, key)
-
-
-def _hashable(value):
-    return tuple(value) if isinstance(value, list | np.ndarray) else value
-
-
-def _jsonable(value):
-    if isinstance(value, np.ndarray):
-        return [_jsonable(v) for v in value.tolist()]
-    if isinstance(value, tuple | list):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float):
-        return repr(value)  # exact, and NaN-safe
-    return value
-
 
 _TOO_DEEP = (
     "{} is nested too deeply to read: expected the tables and lists of a spec "
@@ -203,11 +63,8 @@ _TOO_DEEP = (
 )
 
 
-def _folder(folder) -> Path:
-    return Path.cwd() if folder is None else Path(folder)
-
-
-def _dict_to_toml(content) -> str:
+def dict_to_toml(content) -> str:
+    """A spec given as a dict, written as TOML text in the dict's key order."""
     if not isinstance(content, dict):
         raise SpecError(f"spec {content!r} is invalid: expected a dict of spec keys")
     try:
@@ -221,24 +78,21 @@ def _dict_to_toml(content) -> str:
         raise SpecError(_TOO_DEEP.format("spec dict")) from None
 
 
-def load_spec(path: str | Path) -> Spec:
-    """Read and check the spec file at `path` (system files relative to it)."""
-    path = Path(path)
+def read_spec_file(path: Path) -> str:
+    """The text of the spec file at `path`."""
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise SpecError(
             f"spec file {str(path)!r} is not UTF-8 text: expected a TOML file"
         ) from None
     except OSError as err:
         raise SpecError(f"spec file {str(path)!r} cannot be read: {err.strerror}") from None
-    return parse_spec(text, source=str(path), folder=path.parent)
 
 
-def load_suite(path: str | Path) -> list[Path] | None:
-    """The specs of a suite file (a TOML with only `suite = [paths]`, relative to
-    it), or None if `path` is an ordinary spec."""
-    path = Path(path)
+def suite_entries(path: Path) -> list[Path] | None:
+    """The spec paths a suite file (only `suite = [paths]`, relative to it) lists, or
+    None if `path` is an ordinary spec."""
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
@@ -252,32 +106,73 @@ def load_suite(path: str | Path) -> list[Path] | None:
             f"suite {str(path)!r} is invalid: expected only suite = [spec paths]"
             + (f" (unknown key {extra[0]!r})" if extra else "")
         )
-    specs = [path.parent / str(e) for e in entries]
-    for spec in specs:
-        if not spec.is_file():
-            raise SpecError(
-                f"suite {str(path)!r} names {str(spec)!r}, which does not exist: "
-                "expected a spec file"
-            )
-        load_spec(spec)  # every spec is checked before the first one runs
-    return specs
+    return [path.parent / str(e) for e in entries]
 
 
-def parse_spec(
-    text: str,
-    source: str = "<spec>",
-    check_values: bool = True,
-    folder: Path | None = None,
-    systems: dict | None = None,
-) -> Spec:
-    """Check a spec's TOML text and normalise it (see docs/spec.md).
+def check_suite_entry(suite: Path, spec: Path) -> None:
+    """SpecError unless the spec file `spec` that `suite` names exists."""
+    if not spec.is_file():
+        raise SpecError(
+            f"suite {str(suite)!r} names {str(spec)!r}, which does not exist: expected a spec file"
+        )
 
-    folder: where relative system-file paths start (the spec's folder).
-    systems: the system definitions already read (name -> SystemDefinition), for
-    workers that re-read a spec without the files at hand.
-    check_values=False skips resolving a system for every grid value: for workers
-    re-reading a spec that `survey run` has already checked.
-    """
+
+def spec_fields(text: str, source: str, folder: Path | None, systems: dict | None) -> dict:
+    """The checked fields of a `Spec` from its TOML text, all but `text` itself
+    (`survey.spec.model.parse_spec` gives the meaning of the arguments)."""
+    raw = _toml(text, source)
+    name = _name(raw)
+    method = _choice(raw, "method", None, sorted(METHODS))
+    stiffness_model = _choice(raw, "stiffness_model", "system", list(STIFFNESS_MODELS))
+    accepted = set(SYSTEM_PARAMETERS) | set(METHODS[method].parameters)
+    units: dict = {}
+
+    def value(where, record=True):  # the converter of one table's values
+        return lambda key, v: _value(key, v, accepted, method, where, units if record else {})
+
+    parameters = {}
+    for key, v in _table(raw, "parameters").items():
+        parameters[key] = value("[parameters]")(key, v)
+    grid_table = dict(_table(raw, "grid"))
+    system_axis = grid_table.pop(SYSTEM_AXIS, None)
+    definitions = systems if systems is not None else _systems(raw, system_axis, folder)
+    if system_axis is not None:
+        grid_table = {SYSTEM_AXIS: None, **_table(raw, "grid")}
+    grid = _grid(grid_table, parameters, definitions, accepted, method, units)
+    sampling, sample = parse_sample(
+        _table(raw, "sample"), value("[sample.bounds]", record=False), parameters, grid
+    )
+    if sample:
+        grid = {SAMPLE: np.arange(len(next(iter(sample.values())))), **grid}
+    optimise, objective, bounds = parse_optimise(
+        raw, method, value("[optimise_bounds]", record=False), parameters, grid, sample
+    )
+    design = parse_design(raw.get("design"), method, raw)
+    duty_cycle = parse_duty_cycle(raw.get("duty_cycle"), method, value("[duty_cycle]"))
+    if duty_cycle:
+        _check_duty_cycle(parameters, grid, sample)
+    return {
+        "name": name,
+        "method": method,
+        "system": ", ".join(definitions),
+        "stiffness_model": stiffness_model,
+        "parameters": parameters,
+        "grid": grid,
+        "description": str(raw.get("description", "")),
+        "sample": sample,
+        "sampling": sampling,
+        "systems": definitions,
+        "units": units,
+        "optimise": optimise,
+        "objective": objective,
+        "optimise_bounds": bounds,
+        "design": design,
+        "duty_cycle": duty_cycle,
+    }
+
+
+def _toml(text: str, source: str) -> dict:
+    """The spec's TOML as a dict, its top-level keys known."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -290,26 +185,23 @@ def parse_spec(
             f"key {unknown[0]!r} is unknown{did_you_mean(unknown[0], _TOP_KEYS)}: expected "
             f"keys among {sorted(_TOP_KEYS)}"
         )
+    return raw
+
+
+def _name(raw: dict) -> str:
     name = _required_str(raw, "name")
     if not _NAME.match(name) or len(name) > _NAME_LIMIT:
         raise SpecError(
             f"key 'name' = {name!r} is invalid: expected up to {_NAME_LIMIT} letters, digits, "
             "'_', '.' or '-' (it names the store)"
         )
-    method = _choice(raw, "method", None, sorted(METHODS))
-    stiffness_model = _choice(raw, "stiffness_model", "system", list(STIFFNESS_MODELS))
-    accepted = set(SYSTEM_PARAMETERS) | set(METHODS[method].parameters)
-    units: dict = {}
-    parameters = {}
-    for key, value in _table(raw, "parameters").items():
-        parameters[key] = _value(key, value, accepted, method, "[parameters]", units)
-    grid_table = dict(_table(raw, "grid"))
-    system_axis = grid_table.pop(SYSTEM_AXIS, None)
-    definitions = systems if systems is not None else _systems(raw, system_axis, folder)
-    if system_axis is not None:
-        grid_table = {SYSTEM_AXIS: None, **_table(raw, "grid")}
+    return name
+
+
+def _grid(table: dict, parameters, definitions, accepted, method, units) -> dict:
+    """[grid]: axis name -> values, in the table's order (`system` holds names)."""
     grid = {}
-    for key, value in grid_table.items():
+    for key, value in table.items():
         if key == SYSTEM_AXIS:
             grid[key] = np.array(list(definitions), dtype=object)
             continue
@@ -321,40 +213,7 @@ def parse_spec(
                 "size): expected it in [parameters]"
             )
         grid[key] = _axis(key, value, accepted, method, units)
-    sampling, sample = _sampling(_table(raw, "sample"), accepted, method, parameters, grid)
-    if sample:
-        grid = {SAMPLE: np.arange(len(next(iter(sample.values())))), **grid}
-    optimise, objective, bounds = _optimisation(raw, method, accepted, parameters, grid, sample)
-    design = parse_design(raw.get("design"), method, raw)
-    duty_cycle = parse_duty_cycle(
-        raw.get("duty_cycle"),
-        method,
-        lambda key, v: _value(key, v, accepted, method, "[duty_cycle]", units),
-    )
-    if duty_cycle:
-        _check_duty_cycle(parameters, grid, sample)
-    spec = Spec(
-        name=name,
-        method=method,
-        system=", ".join(definitions),
-        stiffness_model=stiffness_model,
-        parameters=parameters,
-        grid=grid,
-        text=text,
-        description=str(raw.get("description", "")),
-        sample=sample,
-        sampling=sampling,
-        systems=definitions,
-        units=units,
-        optimise=optimise,
-        objective=objective,
-        optimise_bounds=bounds,
-        design=design,
-        duty_cycle=duty_cycle,
-    )
-    if check_values:
-        _check_system(spec)
-    return spec
+    return grid
 
 
 def _systems(raw: dict, axis, folder: Path | None) -> dict:
@@ -521,54 +380,6 @@ def exact_grid(start: Decimal, stop: Decimal, num: int) -> np.ndarray:
     return np.array([(a * (num - 1 - i) + b * i) / q for i in range(num)])
 
 
-def _sampling(table, accepted, method, parameters, grid):
-    """[sample]: method, n, seed and {name: [low, high]} bounds -> (settings, rows)."""
-    if not table:
-        return {}, {}
-    unknown = sorted(set(table) - {"method", "n", "seed", "bounds"})
-    if unknown:
-        raise SpecError(
-            f"[sample] key {unknown[0]!r} is unknown: expected method, n, seed, bounds"
-        )
-    kind = table.get("method", "sobol")
-    if kind not in SAMPLERS:
-        raise SpecError(f"[sample] method = {kind!r} is unknown: expected one of {SAMPLERS}")
-    n, seed = table.get("n", 64), table.get("seed", 0)
-    for key, value in (("n", n), ("seed", seed)):
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int)
-            or value < (1 if key == "n" else 0)
-        ):
-            raise SpecError(
-                f"[sample] {key} = {value!r} is invalid: expected an integer "
-                f"{'>= 1' if key == 'n' else '>= 0'}"
-            )
-    bounds = {}
-    raw_bounds = table.get("bounds", {})
-    if not isinstance(raw_bounds, dict) or not raw_bounds:
-        raise SpecError("[sample.bounds] is missing or empty: expected name = [low, high]")
-    for name, pair in raw_bounds.items():
-        where = f"[sample.bounds] {name}"
-        if name in parameters or name in grid or name == SAMPLE:
-            raise SpecError(f"{where} is also in [parameters] or [grid]: expected one place")
-        if not isinstance(pair, list) or len(pair) != 2:
-            raise SpecError(f"{where} = {pair!r} is invalid: expected [low, high]")
-        lo, hi = (_value(name, v, accepted, method, "[sample.bounds]", {}) for v in pair)
-        if PARAMETERS[name].kind != "float" or not lo < hi:
-            raise SpecError(
-                f"{where} = {pair!r} is invalid: expected a real-valued parameter with low < high"
-            )
-        bounds[name] = (lo, hi)
-    settings = {
-        "method": kind,
-        "n": n,
-        "seed": seed,
-        "bounds": {k: list(v) for k, v in bounds.items()},
-    }
-    return settings, draw_sample(kind, n, seed, bounds)
-
-
 def _check_duty_cycle(parameters, grid, sample) -> None:
     """A duty cycle sets torque and speed per load case: nowhere else, and no waveforms."""
     for name in ("torque", "input_speed", "mesh_frequency", LOAD_CASE):
@@ -584,62 +395,13 @@ def _check_duty_cycle(parameters, grid, sample) -> None:
         )
 
 
-def _optimisation(raw, method, accepted, parameters, grid, sample):
-    """`optimise`, `objective`, `optimise_bounds` -> (names, objective, {name: (low, high)})."""
-    given = [k for k in ("optimise", "objective", "optimise_bounds") if k in raw]
-    if not given:
-        return (), "", {}
-    if "optimise" not in raw:
-        raise SpecError(f"key {given[0]!r} is given without 'optimise': expected both")
-    names = raw["optimise"]
-    if method != "perturbation":
-        raise SpecError(
-            f"key 'optimise' does not apply to method {method!r}: expected method "
-            "'perturbation' (the exact optimum is of the perturbation solution)"
-        )
-    if (
-        not isinstance(names, list)
-        or not names
-        or any(n not in OPTIMISABLE for n in names)
-        or len(set(names)) != len(names)
-    ):
-        raise SpecError(
-            f"key 'optimise' = {names!r} is invalid: expected a non-empty list of distinct "
-            f"names among {list(OPTIMISABLE)}"
-        )
-    for n in names:
-        if n in parameters or n in grid or n in sample:
-            raise SpecError(
-                f"key 'optimise' names {n!r}, which is also in [parameters], [grid] or "
-                "[sample]: expected an optimised amount only in 'optimise'"
-            )
-    objective = raw.get("objective", "sun_rotation_peak")
-    if objective not in PEAK_OUTPUTS:
-        raise SpecError(
-            f"key 'objective' = {objective!r} is unknown: expected one of {list(PEAK_OUTPUTS)}"
-        )
-    table = _table(raw, "optimise_bounds")
-    bounds = {n: (0.0, RELIEF_AMOUNT_LIMIT) for n in names}
-    for n, pair in table.items():
-        where = f"[optimise_bounds] {n}"
-        if n not in names:
-            raise SpecError(f"{where} is not optimised: expected a name of 'optimise' {names}")
-        if not isinstance(pair, list) or len(pair) != 2:
-            raise SpecError(f"{where} = {pair!r} is invalid: expected [low, high]")
-        lo, hi = (_value(n, v, accepted, method, "[optimise_bounds]", {}) for v in pair)
-        if not lo < hi:
-            raise SpecError(f"{where} = {pair!r} is invalid: expected low < high")
-        bounds[n] = (lo, hi)
-    return tuple(names), objective, bounds
-
-
 _RELIEF_STARTS = {"sun_tpm_start": "sun", "ring_tpm_start": "ring"}
 # Axes that never change the resolved system (they enter the physics point by point).
 _POINTWISE = {"sun_tpm_amount", "ring_tpm_amount", "damping_ratio"}
 _RESOLVED_VALUES = 1000  # axis values resolved one by one; longer axes are sampled
 
 
-def _check_system(spec: Spec) -> None:
+def check_systems(spec) -> None:
     """Each system with the fixed values, and each grid value on its own, must give a
     valid system; the message names the system and speaks the user's unit.
 
@@ -680,6 +442,6 @@ def _representatives(values: np.ndarray) -> np.ndarray:
     return values[picks]
 
 
-def _show_in_user_unit(err: ParameterError, spec: Spec) -> None:
+def _show_in_user_unit(err: ParameterError, spec) -> None:
     if err.name in spec.units:
         err.display = spec.units[err.name]
