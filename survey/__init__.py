@@ -22,13 +22,24 @@ _LAZY = {
     "run": "survey.api",
     "open_store": "survey.api",
     "Spec": "survey.spec.model",
-    "SpecError": "survey.errors",
-    "StoreMismatch": "survey.engine.store",
-    "StoreBusy": "survey.engine.lock",
-    "PartialStore": "survey.analysis.report",
-    "DamagedStore": "survey.engine.verify",
-    "UnreadableStore": "survey.engine.storeread",
-    "ParameterError": "survey.gears.parameters",
+    **dict.fromkeys(
+        (
+            "SurveyError",  # the base of every error below (docs/python.md)
+            "InputError",
+            "SpecError",
+            "ParameterError",
+            "SystemFileError",
+            "StoreError",
+            "StoreMismatch",
+            "UnreadableStore",
+            "DamagedStore",
+            "LockError",
+            "StoreBusy",
+            "ReportError",
+            "PartialStore",
+        ),
+        "survey.errors",
+    ),
 }
 
 __all__ = ["__version__", *_LAZY]

@@ -14,16 +14,15 @@ from pathlib import Path
 
 from . import __version__
 from .engine.guards import MAX_POINTS, SizeLimits
-from .engine.lock import StoreBusy, StoreLock, describe_holder, read_lease
+from .engine.lock import StoreLock, describe_holder, read_lease
 from .engine.run import prepare, run_survey
 from .engine.store import (
     BLOCK_MEANINGS,
     RESULTS_VERSION,
-    StoreMismatch,
     read_block_status,
     results_version,
 )
-from .errors import SpecError
+from .errors import SpecError, StoreBusy, StoreMismatch
 from .spec.model import load_suite
 
 __all__ = ["main"]
@@ -164,8 +163,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _plot(args) -> int:
+    from survey.errors import DamagedStore, PartialStore
+
     from .analysis.figures import plot_map, plot_response, plot_sweep, save
-    from .analysis.report import DamagedStore, PartialStore, open_store
+    from .analysis.report import open_store
 
     try:
         ds = open_store(args.store, args.partial)
@@ -251,9 +252,11 @@ def _plot(args) -> int:
 
 
 def _compare(args) -> int:
+    from survey.errors import DamagedStore, PartialStore
+
     from .analysis.compare import ste_vs_dynamic
     from .analysis.figures import display, plot_ste_vs_dynamic, save
-    from .analysis.report import DamagedStore, PartialStore, open_store
+    from .analysis.report import open_store
 
     try:
         static = open_store(args.static, args.partial)
@@ -302,7 +305,9 @@ def _compare(args) -> int:
 
 
 def _report(args) -> int:
-    from .analysis.report import DamagedStore, PartialStore, report
+    from survey.errors import DamagedStore, PartialStore
+
+    from .analysis.report import report
 
     try:
         out = report(args.store, args.out, args.partial)
@@ -314,8 +319,10 @@ def _report(args) -> int:
 
 
 def _parameters(args) -> int:
+    from survey.errors import ParameterError, SystemFileError
+
     from .engine.reference import parameter_rows, parameters_markdown
-    from .gears import ParameterError, SystemFileError, system_definition
+    from .gears import system_definition
 
     if args.markdown:
         print(parameters_markdown(), end="")
@@ -476,7 +483,9 @@ def _status(args) -> int:
 
 def _reading(command, args, stores) -> int:
     """`command(args)`, with a store that breaks while it is read reported, not raised."""
-    from .engine.storeread import UnreadableStore, reading
+    from survey.errors import UnreadableStore
+
+    from .engine.storeread import reading
 
     try:
         with reading(*stores):

@@ -127,7 +127,7 @@ def test_import_survey_is_light():
     """`import survey` loads none of the heavy libraries; they come with first use."""
     code = (
         "import sys, survey; heavy = [m for m in ('numpy', 'xarray', 'dask', 'zarr', 'scipy') "
-        "if m in sys.modules]; print(heavy); survey.SpecError; print('numpy' in sys.modules)"
+        "if m in sys.modules]; print(heavy); survey.Spec; print('numpy' in sys.modules)"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True

@@ -21,10 +21,10 @@ from survey.engine import guards
 from survey.engine.blocks import plan_blocks
 from survey.engine.guards import estimate_bytes
 from survey.engine.methods import METHODS
-from survey.errors import SpecError
-from survey.gears import ParameterError, preset
+from survey.errors import ParameterError, SpecError, SystemFileError
+from survey.gears import preset
 from survey.gears.schema import PARAMETERS
-from survey.gears.systemfile import SystemFileError, load_system
+from survey.gears.systemfile import load_system
 from survey.spec.model import load_spec, parse_spec
 
 # 2 points, 1 block, well under a second in one process

@@ -20,11 +20,11 @@ from survey.engine.lock import (
     STALE_AFTER,
     UNREADABLE_AFTER,
     LeaseLost,
-    StoreBusy,
     StoreLock,
     check_lease,
     read_lease,
 )
+from survey.errors import StoreBusy
 
 
 def _dead_pid() -> int:

@@ -11,7 +11,8 @@ import pytest
 import xarray as xr
 
 from survey.cli import main
-from survey.gears import ParameterError, PerturbationSolution, load_system, preset
+from survey.errors import ParameterError
+from survey.gears import PerturbationSolution, load_system, preset
 from survey.gears.mesh_orders import exciting_orders
 from survey.gears.perturbation import excited_by_rule
 from survey.gears.stiffness import MESHES, mesh_stiffness, mesh_timing, planet_delays

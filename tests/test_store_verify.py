@@ -18,7 +18,8 @@ from engine_helpers import assert_same_store, run_here, write
 
 import survey
 from survey.cli import main
-from survey.engine.verify import DamagedStore, verify
+from survey.engine.verify import verify
+from survey.errors import DamagedStore
 
 SMALL = """\
 name = "small"

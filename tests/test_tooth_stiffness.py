@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from survey.errors import ToothGeometryError
 from survey.gears import iso6336, system_definition
 from survey.gears.drawing import MeshData
 from survey.gears.geometry import external_contact_ratio, internal_contact_ratio
@@ -24,7 +25,6 @@ from survey.gears.tooth_deflection import (
     tooth_compliance,
 )
 from survey.gears.tooth_profile import (
-    ToothGeometryError,
     involute,
     rack_generated_tooth,
     shaper_generated_ring_tooth,

@@ -23,12 +23,11 @@ from ..engine.lock import StoreLock
 from ..engine.schedulers import check_scheduler
 from ..engine.store import (
     RESULTS_VERSION,
-    StoreMismatch,
     parse_json,
     results_version,
     version_refusal,
 )
-from ..errors import SpecError
+from ..errors import SpecError, StoreMismatch
 from ..gears import PerturbationSolution
 from ..gears.robust import RobustDesign, robust_relief
 from ..gears.schema import PARAMETERS

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from survey.errors import ReportError
+from survey.errors import DamagedStore, PartialStore
 
 from ..engine.methods import POINT_PENDING
 from ..engine.store import FINISHED
 from ..engine.storeread import check_metadata, reading, require_attrs
-from ..engine.verify import DamagedStore, refuse_damaged
+from ..engine.verify import refuse_damaged
 from ..gears.mesh_orders import NOT_EXCITED
 from ..gears.schema import PARAMETERS
 from ..spec.sampling import SAMPLE
@@ -28,7 +28,6 @@ from .sweeps import contact_loss_bands, of_interest, sweep_axis, sweep_peaks
 __all__ = [
     "RELIEF_AXES",
     "DamagedStore",
-    "PartialStore",
     "open_store",
     "output_variables",
     "report",
@@ -40,10 +39,6 @@ _PROPERTIES = ("natural_frequency", "resonant_mesh_frequency", "phasing_cancelle
 _MAX_LINES = 8
 _MAX_ROWS = 24
 _MAX_FIGURES = 48  # per variable; further combinations are listed in summary.md
-
-
-class PartialStore(ReportError):
-    """The store has pending points: optima over it would be optima of a subset."""
 
 
 def open_store(path, partial: bool = False) -> xr.Dataset:

@@ -33,14 +33,13 @@ import threading
 import time
 from pathlib import Path
 
-from survey.errors import LockError
+from survey.errors import StoreBusy
 
 __all__ = [
     "HEARTBEAT",
     "STALE_AFTER",
     "UNREADABLE_AFTER",
     "LeaseLost",
-    "StoreBusy",
     "StoreLock",
     "check_lease",
     "describe_holder",
@@ -54,10 +53,6 @@ STALE_AFTER = 120.0  # s without a refresh before another host may take the leas
 # slow file system's view of a file another writer is still filling in.
 UNREADABLE_AFTER = 30.0
 _TAKE_OVER_ATTEMPTS = 5
-
-
-class StoreBusy(LockError):
-    """Another run holds the store's lease."""
 
 
 class LeaseLost(RuntimeError):

@@ -22,10 +22,12 @@ from pathlib import Path
 import numpy as np
 import zarr
 
+from survey.errors import SystemFileError
+
 from .. import __version__
 from ..errors import SpecError
 from ..gears.schema import PARAMETERS
-from ..gears.systemfile import SystemFileError, load_system, system_definition
+from ..gears.systemfile import load_system, system_definition
 from ..spec.model import Spec, parse_spec
 from ..spec.sampling import SAMPLE
 from .blocks import BlockLayout

@@ -21,7 +21,7 @@ import numpy as np
 import zarr
 from tqdm.auto import tqdm  # a widget in Jupyter, text elsewhere
 
-from ..errors import SpecError
+from ..errors import SpecError, StoreMismatch
 from ..spec.model import Spec, load_spec, parse_spec
 from .blocks import BlockLayout, plan_blocks
 from .guards import SizeLimits, check_size, check_store_path
@@ -35,7 +35,6 @@ from .store import (
     BLOCK_FAILED,
     BLOCK_PARTIAL,
     FINISHED,
-    StoreMismatch,
     create_store,
     failure_totals,
     finish_store,

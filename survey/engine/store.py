@@ -27,7 +27,7 @@ import xarray as xr
 import zarr
 from zarr.codecs import BloscCodec, Crc32cCodec
 
-from survey.errors import StoreError
+from survey.errors import StoreMismatch
 
 from .. import __version__
 from ..gears.schema import PARAMETERS
@@ -44,7 +44,6 @@ __all__ = [
     "BLOCK_PARTIAL",
     "BLOCK_PENDING",
     "RESULTS_VERSION",
-    "StoreMismatch",
     "block_axes",
     "check_replaceable",
     "chunk_checksum",
@@ -82,10 +81,6 @@ FINISHED = (BLOCK_DONE, BLOCK_PARTIAL)  # not computed again on resume
 _UNRECORDED = ("block_seconds", "block_checksum", "block_lease")
 # always listed; the package's declared runtime dependencies are added to them
 _DEPENDENCIES = ("numpy", "scipy", "dask", "distributed", "xarray", "zarr")
-
-
-class StoreMismatch(StoreError):
-    """The store at the path was made from another spec."""
 
 
 @contextlib.contextmanager

@@ -15,18 +15,14 @@ from pathlib import Path
 
 import zarr
 
-from survey.errors import StoreError
+from survey.errors import UnreadableStore
 
 from .store import damaged_metadata
 
-__all__ = ["REQUIRED_ATTRS", "UnreadableStore", "check_metadata", "reading", "require_attrs"]
+__all__ = ["REQUIRED_ATTRS", "check_metadata", "reading", "require_attrs"]
 
 # Root attrs every gear-survey store has and the commands read (survey/engine/store.py).
 REQUIRED_ATTRS = ("spec_name", "spec_hash", "spec_text", "method", "n_points", "n_blocks")
-
-
-class UnreadableStore(StoreError):
-    """A store, or part of it, cannot be read; the message says which part."""
 
 
 def _advice(paths) -> str:

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import zarr
 
-from survey.errors import StoreError
+from survey.errors import DamagedStore
 
 from .blocks import BlockLayout
 from .store import (
@@ -43,7 +43,7 @@ from .store import (
 )
 from .storeread import require_attrs
 
-__all__ = ["Damage", "DamagedStore", "refuse_damaged", "repair", "verify"]
+__all__ = ["Damage", "refuse_damaged", "repair", "verify"]
 
 _BLOCK_ARRAYS = (
     "block_status",
@@ -53,10 +53,6 @@ _BLOCK_ARRAYS = (
     "block_lease",
     "block_checksum",
 )
-
-
-class DamagedStore(StoreError):
-    """The store is damaged (`survey verify` fails): its numbers cannot be trusted."""
 
 
 @dataclass

@@ -1,13 +1,16 @@
 """Pure physics on numpy arrays: the planetary gear model, mesh stiffness, tooth
-profile modification and the perturbation solution. No dask, no xarray here."""
+profile modification and the perturbation solution. No dask, no xarray here.
+
+Its errors (ParameterError, SystemFileError, ToothGeometryError) are imported from
+`survey.errors`."""
 
 from .drawing import Resolved, resolve_system
 from .modes import MODE_TYPES, ModalSolution, modes
-from .parameters import PARAMETERS, GearSystem, ParameterError
+from .parameters import PARAMETERS, GearSystem
 from .perturbation import PEAK_OUTPUTS, PerturbationSolution
 from .presets import PRESETS, preset, resolved_preset
 from .stiffness import STIFFNESS_MODELS
-from .systemfile import SystemDefinition, SystemFileError, load_system, system_definition
+from .systemfile import SystemDefinition, load_system, system_definition
 
 __all__ = [
     "MODE_TYPES",
@@ -17,11 +20,9 @@ __all__ = [
     "STIFFNESS_MODELS",
     "GearSystem",
     "ModalSolution",
-    "ParameterError",
     "PerturbationSolution",
     "Resolved",
     "SystemDefinition",
-    "SystemFileError",
     "load_system",
     "modes",
     "preset",

@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from survey.errors import ToothGeometryError
+
 from . import iso6336
 from .geometry import double_contact_centre, external_contact_ratio, internal_contact_ratio
 from .parameters import MODEL_PARAMETERS, GearSystem, ParameterError
@@ -28,7 +30,6 @@ from .phasing import sun_contact_start_from_geometry, sun_ring_phase
 from .schema import DERIVED, GEARS, PARAMETERS, REQUIRED
 from .stiffness import mesh_stiffness
 from .tooth_pairs import contact_means, curve_mean, fit_pair_curves, geometry_pair_stiffness
-from .tooth_profile import ToothGeometryError
 
 __all__ = [
     "ASSEMBLY_TOLERANCE",

@@ -48,13 +48,15 @@ class ParameterError(InputError):
     its size in SI units).
     """
 
+    problem = "is invalid"  # "is out of range" where a spec gives the value
+
     def __init__(self, name: str, value, expected: str, quantities=()):
         self.name, self.value, self.expected = name, value, expected
         self.quantities = tuple(quantities)
         self.display: tuple[str, float] | None = None
         super().__init__(name)
 
-    def __str__(self) -> str:
+    def message(self) -> str:
         unit, size = self.display or (PARAMETERS[self.name].unit, 1.0)
 
         def show(v):
@@ -66,8 +68,9 @@ class ParameterError(InputError):
 
         expected = self.expected.format(*(f"{show(q)} {unit}" for q in self.quantities))
         shown = show(self.value) + (f" [{unit}]" if unit != "1" else "")
-        return f"parameter {self.name!r} = {shown} is invalid: expected {expected}" + _unit_slip(
-            PARAMETERS[self.name], self.value, size
+        return (
+            f"parameter {self.name!r} = {shown} {self.problem}: expected {expected}"
+            + _unit_slip(PARAMETERS[self.name], self.value, size)
         )
 
 

@@ -32,12 +32,13 @@ The two presets of Bahk & Parker (2013) ship in this format (package data in
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from survey.errors import SystemFileError
+from survey.errors import InputError, SystemFileError
 
 from .drawing import ESTIMATES, MeshData, Resolved, resolve_system
 from .parameters import ParameterError
@@ -49,7 +50,6 @@ __all__ = [
     "PRESETS",
     "PRESET_DIR",
     "SystemDefinition",
-    "SystemFileError",
     "load_system",
     "parse_system",
     "system_definition",
@@ -276,66 +276,78 @@ def _values(table, where: str, units: dict) -> dict:
                 f"{where}: parameter {key!r} is not a gear-system parameter{near} ({hint}): "
                 "expected one of the model or drawing parameters"
             )
-        out[key] = convert(p, value, where, units)
+        out[key] = convert(p, value, f"{where}: ", units)
         err = rule_error(p, out[key], units)
         if err is not None:
             raise SystemFileError(f"{where}: {err}")
     return out
 
 
-def rule_error(p: Parameter, value, units: dict) -> ParameterError | None:
+def rule_error(
+    p: Parameter, value, units: dict, problem: str = ParameterError.problem
+) -> ParameterError | None:
     """The ParameterError of a converted value that breaks its schema rule (shown in the
-    unit the user wrote), or None."""
+    unit the user wrote, `problem` the words for what is wrong), or None."""
     if p.check is None or p.kind == "angles" or p.check(value):
         return None
     err = ParameterError(p.name, value, p.rule)
     err.display = units.get(p.name)
+    err.problem = problem
     return err
 
 
-def convert(p: Parameter, value, where: str, units: dict | None = None):
+def convert(
+    p: Parameter,
+    value,
+    where: str,
+    units: dict | None = None,
+    error: type[InputError] = SystemFileError,
+):
     """A spec or system-file value of parameter `p` in SI; `units` records the unit
-    the user wrote. SystemFileError names the parameter, the value and the expectation."""
-    bad = f"{where}: parameter {p.name!r} = {value!r} has the wrong type: expected "
+    the user wrote. `error` (SystemFileError, or SpecError for a spec's value) names the
+    parameter, the value and the expectation, after `where` (the words naming the
+    table, with their punctuation: "system file 'a.toml': ", "[parameters] ")."""
+    refuse = functools.partial(_refusal, p, value, where, error)
     if p.kind == "bool":
         if not isinstance(value, bool):
-            raise SystemFileError(bad + "true or false")
+            raise refuse("true or false")
         return value
     if p.kind == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            raise SystemFileError(bad + "an integer")
+            raise refuse("an integer")
         return value
     if p.kind == "str":
         if not isinstance(value, str):
-            raise SystemFileError(bad + f"a string ({p.rule})")
+            raise refuse(f"a string ({p.rule})")
         return value
     if p.kind == "angles":
         if not isinstance(value, list) or not value:
-            raise SystemFileError(bad + f"a list of angles [{p.unit}]")
-        return tuple(_number(p, v, bad, units) for v in value)
-    return _number(p, value, bad, units)
+            raise refuse(f"a list of angles [{p.unit}]")
+        return tuple(_number(p, v, refuse, units) for v in value)
+    return _number(p, value, refuse, units)
 
 
-def _number(p: Parameter, value, bad: str, units):
+def _refusal(p: Parameter, value, where: str, error, expected: str, problem="has the wrong type"):
+    """The error for a value of `p` that cannot be converted (see `convert`)."""
+    return error(f"parameter {p.name!r} = {value!r} {problem}: expected {expected}").within(where)
+
+
+def _number(p: Parameter, value, refuse, units):
     if isinstance(value, bool):
-        raise SystemFileError(bad + f"a number [{p.unit}]")
+        raise refuse(f"a number [{p.unit}]")
     if isinstance(value, int | float):
         number = float(value)
     elif isinstance(value, str):
         try:
             number, display = to_si(value, p.unit)
         except ValueError as err:
-            raise SystemFileError(
-                bad.replace("has the wrong type", "is invalid") + str(err)
-            ) from None
+            raise refuse(str(err), "is invalid") from None
         if units is not None:
             units[p.name] = display
     else:
-        raise SystemFileError(bad + f"a number [{p.unit}] or a string such as '75 um'")
+        raise refuse(f"a number [{p.unit}] or a string such as '75 um'")
     if math.isnan(number):
-        raise SystemFileError(
-            bad.replace("has the wrong type", "is invalid") + "a number, not NaN"
-        )
+        raise refuse("a number, not NaN", "is invalid")
     return number
 
 

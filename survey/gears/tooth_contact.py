@@ -28,7 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .tooth_profile import ToothGeometryError, ToothProfile
+from survey.errors import ToothGeometryError
+
+from .tooth_profile import ToothProfile
 
 __all__ = ["ContactPath", "contact_path"]
 

@@ -37,11 +37,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from survey.errors import InputError
+from survey.errors import ToothGeometryError
 
 __all__ = [
     "RING_CUTTER_TEETH",
-    "ToothGeometryError",
     "ToothProfile",
     "involute",
     "rack_generated_tooth",
@@ -60,18 +59,6 @@ RING_CUTTER_TEETH = 40
 # Points per generated flank piece (tool round, tool flank): four times as many change
 # the pair stiffness by less than 1e-4 (tests/test_tooth_stiffness.py).
 _POINTS = 600
-
-
-class ToothGeometryError(InputError):
-    """A tooth that its tool cannot cut, or a tool that cannot exist.
-
-    The message names the parameter, its value and what was expected, in the
-    words of ParameterError (the parameters are declared by the caller).
-    """
-
-    def __init__(self, name: str, value, expected: str):
-        self.name, self.value, self.expected = name, value, expected
-        super().__init__(f"parameter {name!r} = {value!r} is invalid: expected {expected}")
 
 
 def involute(angle):

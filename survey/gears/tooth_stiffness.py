@@ -36,12 +36,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from survey.errors import ToothGeometryError
+
 from .stiffness import curve_mean, pair_transform
 from .tooth_contact import ContactPath, contact_path
 from .tooth_deflection import fillet_foundation_compliance, hertz_stiffness, tooth_compliance
 from .tooth_profile import (
     RING_CUTTER_TEETH,
-    ToothGeometryError,
     rack_generated_tooth,
     shaper_generated_ring_tooth,
 )

@@ -11,8 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from survey.errors import ParameterError
+
 from ..errors import SpecError
-from ..gears import PEAK_OUTPUTS, GearSystem, ParameterError, PerturbationSolution
+from ..gears import PEAK_OUTPUTS, GearSystem, PerturbationSolution
 from ..gears.kinematics import mesh_frequency
 from ..gears.mesh_orders import (
     HIGHEST_ORDER,
@@ -482,8 +484,9 @@ def design_problem(spec) -> DesignProblem:
     system = spec.base_system()
     try:
         solution = modal_solution(system, spec.stiffness_model)
-    except ParameterError as err:
-        raise SpecError(f"[parameters] {err}") from None
+    except ParameterError as err:  # the system's own error, met here
+        err.within("[parameters] ")
+        raise
     rotational = [
         float(f)
         for f, kind in zip(solution.frequency, solution.types, strict=True)

@@ -15,9 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
+from survey.errors import ParameterError
+
 from ..engine.methods import METHODS, SYSTEM_AXIS, SYSTEM_PARAMETERS
 from ..errors import SpecError, SystemFileError
-from ..gears import STIFFNESS_MODELS, ParameterError
+from ..gears import STIFFNESS_MODELS
 from ..gears.schema import PARAMETERS, did_you_mean
 from ..gears.systemfile import convert, parse_system, rule_error, system_definition
 from ..gears.units import exact
@@ -255,9 +257,9 @@ def _systems(raw: dict, axis, folder: Path | None) -> dict:
                 f"key 'system' = {given!r} is invalid: expected a preset name, a system "
                 "file path or a [system] table"
             )
-    except SystemFileError as err:
-        where = "[grid] system" if axis is not None else "key 'system'"
-        raise SpecError(f"{where}: {err}") from None
+    except SystemFileError as err:  # the system file's own error, met here
+        err.within("[grid] system: " if axis is not None else "key 'system': ")
+        raise
     names = [d.name for d in found]
     duplicate = next((n for n in names if names.count(n) > 1), None)
     if duplicate is not None:
@@ -310,13 +312,10 @@ def _value(name, value, accepted, method, where, units):
             "docs/parameters.md)"
         )
     p = PARAMETERS[name]
-    try:
-        converted = convert(p, value, where, units)
-    except SystemFileError as err:
-        raise SpecError(str(err).replace(f"{where}: ", f"{where} ", 1)) from None
-    err = rule_error(p, converted, units)
+    converted = convert(p, value, f"{where} ", units, error=SpecError)
+    err = rule_error(p, converted, units, problem="is out of range")
     if err is not None:
-        raise SpecError(f"{where} {err}".replace("is invalid", "is out of range"))
+        raise SpecError(f"{where} {err}")
     return converted
 
 
@@ -419,7 +418,8 @@ def check_systems(spec) -> None:
             base = spec.resolve(name).system
         except ParameterError as err:
             _show_in_user_unit(err, spec)
-            raise SpecError(f"[parameters] {label}{err}") from None
+            err.within(f"[parameters] {label}")
+            raise
         for axis, values in axes.items():
             if axis in _POINTWISE:
                 continue
@@ -432,7 +432,8 @@ def check_systems(spec) -> None:
                     spec.resolve(name, {axis: value})
             except ParameterError as err:
                 _show_in_user_unit(err, spec)
-                raise SpecError(f"[grid] {axis}: {label}{err}") from None
+                err.within(f"[grid] {axis}: {label}")
+                raise
 
 
 def _representatives(values: np.ndarray) -> np.ndarray:
