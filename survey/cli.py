@@ -163,10 +163,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _plot(args) -> int:
-    from survey.errors import DamagedStore, PartialStore
-
     from .analysis.figures import plot_map, plot_response, plot_sweep, save
     from .analysis.report import open_store
+    from .errors import DamagedStore, PartialStore
 
     try:
         ds = open_store(args.store, args.partial)
@@ -252,11 +251,10 @@ def _plot(args) -> int:
 
 
 def _compare(args) -> int:
-    from survey.errors import DamagedStore, PartialStore
-
     from .analysis.compare import ste_vs_dynamic
     from .analysis.figures import display, plot_ste_vs_dynamic, save
     from .analysis.report import open_store
+    from .errors import DamagedStore, PartialStore
 
     try:
         static = open_store(args.static, args.partial)
@@ -305,9 +303,8 @@ def _compare(args) -> int:
 
 
 def _report(args) -> int:
-    from survey.errors import DamagedStore, PartialStore
-
     from .analysis.report import report
+    from .errors import DamagedStore, PartialStore
 
     try:
         out = report(args.store, args.out, args.partial)
@@ -319,9 +316,8 @@ def _report(args) -> int:
 
 
 def _parameters(args) -> int:
-    from survey.errors import ParameterError, SystemFileError
-
     from .engine.reference import parameter_rows, parameters_markdown
+    from .errors import ParameterError, SystemFileError
     from .gears import system_definition
 
     if args.markdown:
@@ -483,9 +479,8 @@ def _status(args) -> int:
 
 def _reading(command, args, stores) -> int:
     """`command(args)`, with a store that breaks while it is read reported, not raised."""
-    from survey.errors import UnreadableStore
-
     from .engine.storeread import reading
+    from .errors import UnreadableStore
 
     try:
         with reading(*stores):

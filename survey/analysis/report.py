@@ -11,12 +11,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from survey.errors import DamagedStore, PartialStore
-
 from ..engine.methods import POINT_PENDING
 from ..engine.store import FINISHED
 from ..engine.storeread import check_metadata, reading, require_attrs
 from ..engine.verify import refuse_damaged
+from ..errors import DamagedStore, PartialStore
 from ..gears.mesh_orders import NOT_EXCITED
 from ..gears.schema import PARAMETERS
 from ..spec.sampling import SAMPLE

@@ -22,10 +22,8 @@ from pathlib import Path
 import numpy as np
 import zarr
 
-from survey.errors import SystemFileError
-
 from .. import __version__
-from ..errors import SpecError
+from ..errors import SpecError, SystemFileError
 from ..gears.schema import PARAMETERS
 from ..gears.systemfile import load_system, system_definition
 from ..spec.model import Spec, parse_spec

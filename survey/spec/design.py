@@ -11,9 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from survey.errors import ParameterError
-
-from ..errors import SpecError
+from ..errors import ParameterError, SpecError
 from ..gears import PEAK_OUTPUTS, GearSystem, PerturbationSolution
 from ..gears.kinematics import mesh_frequency
 from ..gears.mesh_orders import (

@@ -15,10 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from survey.errors import ParameterError
-
 from ..engine.methods import METHODS, SYSTEM_AXIS, SYSTEM_PARAMETERS
-from ..errors import SpecError, SystemFileError
+from ..errors import ParameterError, SpecError, SystemFileError
 from ..gears import STIFFNESS_MODELS
 from ..gears.schema import PARAMETERS, did_you_mean
 from ..gears.systemfile import convert, parse_system, rule_error, system_definition
