@@ -50,17 +50,6 @@ _KEYS = {
     "grid_step",
     "check",
 }
-_CHECK_KEYS = {
-    "cycles",
-    "record_cycles",
-    "points",
-    "span",
-    "neighbour",
-    "segment_points",
-    "refine",
-    "refine_tolerance",
-    "refine_evaluations",
-}
 # The time-domain check: a sweep of `points` mesh frequencies over +/- `span` percent
 # around each protected resonance f_i / l, `cycles` per point of which the last
 # `record_cycles` are recorded; neighbours at +/- `neighbour` percent of the
@@ -190,49 +179,63 @@ def _count(key, value, low):
     return value
 
 
+def _flag(key, value):
+    if not isinstance(value, bool):
+        raise _error(key, value, "true or false")
+    return value
+
+
+def _positive_length(key, value):
+    length = _quantity(key, value, "m")
+    if length <= 0:
+        raise _error(key, value, "a length > 0 [m]")
+    return length
+
+
+# The [design.check] keys and the check of each value (key, value) -> value, in the
+# order they are checked: the cycles first, since record_cycles <= cycles is checked
+# before the others.
+_CYCLE_RULES = {
+    "cycles": lambda key, value: _count(key, value, 1),
+    "record_cycles": lambda key, value: _count(key, value, 1),
+}
+_CHECK_RULES = {
+    "points": lambda key, value: _count(key, value, 3),
+    "segment_points": lambda key, value: _count(key, value, 1),
+    "refine": _flag,
+    "refine_tolerance": _positive_length,
+    "refine_evaluations": lambda key, value: _count(key, value, 3),
+    "span": lambda key, value: _percent(key, value, 90.0),
+    "neighbour": lambda key, value: _percent(key, value, 90.0),
+}
+
+
+def _checked(table: dict, rules: dict) -> dict:
+    """The values of `table` that `rules` check, each checked."""
+    return {key: rule(f"check.{key}", table[key]) for key, rule in rules.items() if key in table}
+
+
 def _check(value):
+    """[design.check]: true (the defaults), false ({}: no check) or a table."""
     if value is False:
         return {}
     if value is True:
         return dict(CHECK_DEFAULTS)
     if not isinstance(value, dict):
         raise _error("check", value, "true, false or a table [design.check]")
-    unknown = sorted(set(value) - _CHECK_KEYS)
+    keys = {**_CYCLE_RULES, **_CHECK_RULES}
+    unknown = sorted(set(value) - set(keys))
     if unknown:
         raise _error(
             f"check.{unknown[0]}",
             value[unknown[0]],
-            f"keys among {sorted(_CHECK_KEYS)}",
+            f"keys among {sorted(keys)}",
             "is unknown",
         )
-    out = dict(CHECK_DEFAULTS)
-    for key in ("cycles", "record_cycles"):
-        if key in value:
-            out[key] = _count(f"check.{key}", value[key], 1)
+    out = {**CHECK_DEFAULTS, **_checked(value, _CYCLE_RULES)}
     if out["record_cycles"] > out["cycles"]:
         raise _error("check.record_cycles", out["record_cycles"], f"<= cycles ({out['cycles']})")
-    if "points" in value:
-        out["points"] = _count("check.points", value["points"], 3)
-    if "segment_points" in value:
-        out["segment_points"] = _count("check.segment_points", value["segment_points"], 1)
-    if "refine" in value:
-        if not isinstance(value["refine"], bool):
-            raise _error("check.refine", value["refine"], "true or false")
-        out["refine"] = value["refine"]
-    if "refine_tolerance" in value:
-        out["refine_tolerance"] = _quantity(
-            "check.refine_tolerance", value["refine_tolerance"], "m"
-        )
-        if out["refine_tolerance"] <= 0:
-            raise _error("check.refine_tolerance", value["refine_tolerance"], "a length > 0 [m]")
-    if "refine_evaluations" in value:
-        out["refine_evaluations"] = _count(
-            "check.refine_evaluations", value["refine_evaluations"], 3
-        )
-    for key, high in (("span", 90.0), ("neighbour", 90.0)):
-        if key in value:
-            out[key] = _percent(f"check.{key}", value[key], high)
-    return out
+    return {**out, **_checked(value, _CHECK_RULES)}
 
 
 def _modes(table):
@@ -313,85 +316,20 @@ def parse_design(table, method: str, raw: dict) -> DesignTable | None:
     """Check the [design] table of a spec's TOML `raw` (None when there is none)."""
     if table is None:
         return None
-    if not isinstance(table, dict):
-        raise SpecError(f"key 'design' = {table!r} is invalid: expected a table [design]")
-    if method != "perturbation":
-        raise SpecError(
-            f"[design] does not apply to method {method!r}: expected method 'perturbation' "
-            "(the design is made with the perturbation solution)"
-        )
-    clash = [k for k in ("grid", "sample", "optimise") if raw.get(k)]
-    if clash:
-        raise SpecError(
-            f"[design] is given with {clash[0]!r}: expected a design spec without [grid], "
-            "[sample] or optimise (the design searches amount and start itself)"
-        )
-    unknown = sorted(set(table) - _KEYS)
-    if unknown:
-        raise _error(unknown[0], table[unknown[0]], f"keys among {sorted(_KEYS)}", "is unknown")
+    _check_applies(table, method, raw)
     modes, frequency, speeds = _modes(table)
-    members = {}
-    for key, default in (("input_member", "sun"), ("fixed_member", "ring")):
-        members[key] = table.get(key, default)
-        if members[key] not in ("sun", "carrier", "ring"):
-            raise _error(key, members[key], "one of 'sun', 'carrier', 'ring'")
-    if members["input_member"] == members["fixed_member"]:
-        raise _error("fixed_member", members["fixed_member"], "a member other than input_member")
-    if "torque_range" in table and "torques" in table:
-        raise _error(
-            "torques",
-            table["torques"],
-            "'torque_range' or 'torques', not both",
-            "is given with torque_range",
-        )
-    torques = ()
-    if "torque_range" in table:
-        torques = _pair("torque_range", table["torque_range"], "N m", low="0 <")
-    elif "torques" in table:
-        torques = _positive_list("torques", table["torques"], "N m")
-    tolerance = table.get("tolerance", {})
-    if not isinstance(tolerance, dict) or set(tolerance) - {"amount", "start"}:
-        raise _error("tolerance", tolerance, "a table { amount = '2 um', start = '0.2 deg' }")
-    tolerances = {}
-    for key, unit in (("amount", "m"), ("start", "rad")):
-        value = _quantity(f"tolerance.{key}", tolerance.get(key, 0.0), unit)
-        if value < 0:
-            raise _error(f"tolerance.{key}", tolerance[key], f"a tolerance >= 0 [{unit}]")
-        tolerances[key] = value
-    weights = ()
-    if "weights" in table:
-        weights = table["weights"]
-        if not modes or not isinstance(weights, list) or len(weights) != len(modes):
-            raise _error("weights", weights, "one weight per mode of 'modes' (a list)")
-        if any(isinstance(w, bool) or not isinstance(w, int | float) or w <= 0 for w in weights):
-            raise _error("weights", weights, "numbers > 0")
-        weights = tuple(float(w) for w in weights)
+    members = _members(table)
+    torques = _torques(table)
+    tolerances = _tolerances(table)
+    weights = _weights(table, modes)
     relief = table.get("relief", "sun")
     if not isinstance(relief, str) or relief not in RELIEFS:
         raise _error("relief", relief, f"one of {list(RELIEFS)} (the relieved gears)")
     objective = table.get("objective", "sun_rotation_peak")
     if objective not in PEAK_OUTPUTS:
         raise _error("objective", objective, f"one of {list(PEAK_OUTPUTS)}", "is unknown")
-    gear = {}
-    for mesh, (bounds_key, starts_key) in _GEAR_KEYS.items():
-        if mesh not in RELIEFS[relief]:
-            for key in (bounds_key, starts_key):
-                if key in table:
-                    raise _error(
-                        key,
-                        table[key],
-                        f"a relief that designs the {mesh} (relief = 'both' or '{mesh}')",
-                        f"does not apply to relief = {relief!r}",
-                    )
-            continue
-        gear[bounds_key] = _amount_bounds(table, bounds_key, tolerances["amount"])
-        gear[starts_key] = _start_list(table, starts_key)
-    grid_step = 1e-6
-    if "grid_step" in table:
-        grid_step = _quantity("grid_step", table["grid_step"], "m")
-        width = min(gear[_GEAR_KEYS[m][0]][1] - gear[_GEAR_KEYS[m][0]][0] for m in RELIEFS[relief])
-        if not 0 < grid_step <= width:
-            raise _error("grid_step", table["grid_step"], "a step > 0 within the amount bounds")
+    gear = _gears(table, relief, tolerances["amount"])
+    grid_step = _grid_step(table, gear, relief)
     return DesignTable(
         modes=modes,
         mesh_orders=_mesh_orders(table),
@@ -409,6 +347,111 @@ def parse_design(table, method: str, raw: dict) -> DesignTable | None:
         grid_step=grid_step,
         check=_check(table.get("check", True)),
     )
+
+
+def _check_applies(table, method: str, raw: dict) -> None:
+    """[design] is a table of known keys, in a perturbation spec without a grid."""
+    if not isinstance(table, dict):
+        raise SpecError(f"key 'design' = {table!r} is invalid: expected a table [design]")
+    if method != "perturbation":
+        raise SpecError(
+            f"[design] does not apply to method {method!r}: expected method 'perturbation' "
+            "(the design is made with the perturbation solution)"
+        )
+    clash = [k for k in ("grid", "sample", "optimise") if raw.get(k)]
+    if clash:
+        raise SpecError(
+            f"[design] is given with {clash[0]!r}: expected a design spec without [grid], "
+            "[sample] or optimise (the design searches amount and start itself)"
+        )
+    unknown = sorted(set(table) - _KEYS)
+    if unknown:
+        raise _error(unknown[0], table[unknown[0]], f"keys among {sorted(_KEYS)}", "is unknown")
+
+
+def _members(table) -> dict:
+    """input_member and fixed_member: two different members of the gear."""
+    members = {}
+    for key, default in (("input_member", "sun"), ("fixed_member", "ring")):
+        members[key] = table.get(key, default)
+        if members[key] not in ("sun", "carrier", "ring"):
+            raise _error(key, members[key], "one of 'sun', 'carrier', 'ring'")
+    if members["input_member"] == members["fixed_member"]:
+        raise _error("fixed_member", members["fixed_member"], "a member other than input_member")
+    return members
+
+
+def _torques(table) -> tuple:
+    """`torque_range` (low, high) or `torques` [N m], not both (() = the system's)."""
+    if "torque_range" in table and "torques" in table:
+        raise _error(
+            "torques",
+            table["torques"],
+            "'torque_range' or 'torques', not both",
+            "is given with torque_range",
+        )
+    if "torque_range" in table:
+        return _pair("torque_range", table["torque_range"], "N m", low="0 <")
+    if "torques" in table:
+        return _positive_list("torques", table["torques"], "N m")
+    return ()
+
+
+def _tolerances(table) -> dict:
+    """{"amount": [m], "start": [rad]}: the manufacturing tolerances, 0 when not given."""
+    tolerance = table.get("tolerance", {})
+    if not isinstance(tolerance, dict) or set(tolerance) - {"amount", "start"}:
+        raise _error("tolerance", tolerance, "a table { amount = '2 um', start = '0.2 deg' }")
+    tolerances = {}
+    for key, unit in (("amount", "m"), ("start", "rad")):
+        value = _quantity(f"tolerance.{key}", tolerance.get(key, 0.0), unit)
+        if value < 0:
+            raise _error(f"tolerance.{key}", tolerance[key], f"a tolerance >= 0 [{unit}]")
+        tolerances[key] = value
+    return tolerances
+
+
+def _weights(table, modes: tuple) -> tuple:
+    """One weight > 0 per mode of `modes` (() when not given: each 1)."""
+    if "weights" not in table:
+        return ()
+    weights = table["weights"]
+    if not modes or not isinstance(weights, list) or len(weights) != len(modes):
+        raise _error("weights", weights, "one weight per mode of 'modes' (a list)")
+    if any(isinstance(w, bool) or not isinstance(w, int | float) or w <= 0 for w in weights):
+        raise _error("weights", weights, "numbers > 0")
+    return tuple(float(w) for w in weights)
+
+
+def _gears(table, relief: str, tolerance: float) -> dict:
+    """The amount bounds and start grid of each relieved gear, by their keys; a key of
+    a gear the relief leaves alone is refused."""
+    gear = {}
+    for mesh, (bounds_key, starts_key) in _GEAR_KEYS.items():
+        if mesh in RELIEFS[relief]:
+            gear[bounds_key] = _amount_bounds(table, bounds_key, tolerance)
+            gear[starts_key] = _start_list(table, starts_key)
+            continue
+        for key in (bounds_key, starts_key):
+            if key in table:
+                raise _error(
+                    key,
+                    table[key],
+                    f"a relief that designs the {mesh} (relief = 'both' or '{mesh}')",
+                    f"does not apply to relief = {relief!r}",
+                )
+    return gear
+
+
+def _grid_step(table, gear: dict, relief: str) -> float:
+    """The amount step [m] of the equivalent grid, within each relieved gear's bounds."""
+    if "grid_step" not in table:
+        return DesignTable.grid_step
+    grid_step = _quantity("grid_step", table["grid_step"], "m")
+    width = min(gear[_GEAR_KEYS[m][0]][1] - gear[_GEAR_KEYS[m][0]][0] for m in RELIEFS[relief])
+    if not 0 < grid_step <= width:
+        raise _error("grid_step", table["grid_step"], "a step > 0 within the amount bounds")
+    return grid_step
 
 
 @dataclass(frozen=True)
@@ -480,70 +523,12 @@ def design_problem(spec) -> DesignProblem:
     Fourier table or a start is off the active profile."""
     table = spec.design
     system = spec.base_system()
-    try:
-        solution = modal_solution(system, spec.stiffness_model)
-    except ParameterError as err:  # the system's own error, met here
-        err.within("[parameters] ")
-        raise
-    rotational = [
-        float(f)
-        for f, kind in zip(solution.frequency, solution.types, strict=True)
-        if kind == "rotational"
-    ]
-    window = table.mesh_frequency
-    if table.input_speed:  # the mesh frequencies those input speeds give (Willis)
-        window = tuple(
-            sorted(
-                float(f)
-                for f in mesh_frequency(
-                    system, np.array(table.input_speed), table.input_member, table.fixed_member
-                )
-            )
-        )
-    if not window:
-        beyond = [m for m in table.modes if m > len(rotational)]
-        if beyond:
-            raise _error(
-                "modes",
-                list(table.modes),
-                f"mode numbers 1 to {len(rotational)} (rotational modes of {spec.system!r})",
-                "is out of range",
-            )
-    candidates = _candidates(system, spec.stiffness_model, table, rotational, window)
-    if window and not candidates:
-        lo, hi = window
-        found = ", ".join(f"{f:.0f}" for f in rotational) or "none"
-        raise _error(
-            "input_speed" if table.input_speed else "mesh_frequency",
-            list(table.input_speed or window),
-            f"a range holding a resonance l f_mesh = f_i of a rotational mode (mesh orders "
-            f"{list(table.mesh_orders or range(1, HIGHEST_ORDER + 1))}; here {lo:.0f} to "
-            f"{hi:.0f} Hz of mesh frequency) of {spec.system!r}: natural frequencies "
-            f"{found} Hz",
-            "holds no rotational mode",
-        )
+    rotational = _rotational_frequencies(system, spec.stiffness_model)
+    candidates = _considered(system, spec, rotational, _window(system, table))
     starts = {m: _problem_starts(system, table, m) for m in table.meshes}
     torques = table.torques or (float(system.torque),)
     weight_of = dict(zip(table.modes, table.weights or (1.0,) * len(table.modes), strict=True))
-    reference = largest_unmodified(
-        system, spec.stiffness_model, table.objective, table.meshes, torques
-    )
-    bounds = {m: table.bounds(m) for m in table.meshes}
-    protected, skipped = [], []
-    for mode, order in candidates:
-        if order == 0:
-            skipped.append((mode, 0, "no mesh order 1-5 excites it (planet phasing)"))
-            continue
-        probe = PerturbationSolution(system, spec.stiffness_model, mode, order)
-        if not probe.phasing_excites():
-            skipped.append((mode, order, "cancelled by the planet phasing"))
-        elif not design_excited(
-            system, spec.stiffness_model, mode, order, table.objective, bounds, starts,
-            torques, reference,
-        ):  # fmt: skip
-            skipped.append((mode, order, "not excited"))
-        else:
-            protected.append((mode, order))
+    protected, skipped = _screen(system, spec.stiffness_model, table, candidates, starts, torques)
     asked = dict.fromkeys(m for m, _ in candidates)
     return DesignProblem(
         system=system,
@@ -559,6 +544,80 @@ def design_problem(spec) -> DesignProblem:
         skipped=tuple(skipped),
         unexcited_modes=tuple(m for m in asked if m not in {p for p, _ in protected}),
     )
+
+
+def _rotational_frequencies(system: GearSystem, model: str) -> list[float]:
+    """The natural frequencies [Hz] of the rotational modes, in mode order (Eq. 17)."""
+    try:
+        solution = modal_solution(system, model)
+    except ParameterError as err:  # the system's own error, met here
+        err.within("[parameters] ")
+        raise
+    return [
+        float(f)
+        for f, kind in zip(solution.frequency, solution.types, strict=True)
+        if kind == "rotational"
+    ]
+
+
+def _window(system: GearSystem, table: DesignTable) -> tuple:
+    """The (low, high) mesh frequency [Hz] of the design's range, () for named modes:
+    `mesh_frequency` as given, or the mesh frequencies `input_speed` gives (Willis)."""
+    if not table.input_speed:
+        return table.mesh_frequency
+    speeds = np.array(table.input_speed)
+    frequencies = mesh_frequency(system, speeds, table.input_member, table.fixed_member)
+    return tuple(sorted(float(f) for f in frequencies))
+
+
+def _considered(system: GearSystem, spec, rotational: list, window: tuple) -> list:
+    """The (mode, order) pairs to consider (`_candidates`); SpecError for a mode beyond
+    the system's rotational modes or a range without a resonance."""
+    table = spec.design
+    beyond = [m for m in table.modes if m > len(rotational)]
+    if not window and beyond:
+        raise _error(
+            "modes",
+            list(table.modes),
+            f"mode numbers 1 to {len(rotational)} (rotational modes of {spec.system!r})",
+            "is out of range",
+        )
+    candidates = _candidates(system, spec.stiffness_model, table, rotational, window)
+    if window and not candidates:
+        lo, hi = window
+        found = ", ".join(f"{f:.0f}" for f in rotational) or "none"
+        raise _error(
+            "input_speed" if table.input_speed else "mesh_frequency",
+            list(table.input_speed or window),
+            f"a range holding a resonance l f_mesh = f_i of a rotational mode (mesh orders "
+            f"{list(table.mesh_orders or range(1, HIGHEST_ORDER + 1))}; here {lo:.0f} to "
+            f"{hi:.0f} Hz of mesh frequency) of {spec.system!r}: natural frequencies "
+            f"{found} Hz",
+            "holds no rotational mode",
+        )
+    return candidates
+
+
+def _screen(system, model, table, candidates, starts, torques) -> tuple[list, list]:
+    """(protected (mode, order) pairs, skipped (mode, order, reason)): a pair is
+    protected when the planet phasing lets its order excite the mode and its objective
+    somewhere in the design's bounds, starts and torques reaches the not-excited share of
+    the largest unmodified peak (`design_excited`)."""
+    reference = largest_unmodified(system, model, table.objective, table.meshes, torques)
+    bounds = {m: table.bounds(m) for m in table.meshes}
+    protected, skipped = [], []
+    for mode, order in candidates:
+        if order == 0:
+            skipped.append((mode, 0, "no mesh order 1-5 excites it (planet phasing)"))
+        elif not PerturbationSolution(system, model, mode, order).phasing_excites():
+            skipped.append((mode, order, "cancelled by the planet phasing"))
+        elif not design_excited(
+            system, model, mode, order, table.objective, bounds, starts, torques, reference
+        ):
+            skipped.append((mode, order, "not excited"))
+        else:
+            protected.append((mode, order))
+    return protected, skipped
 
 
 def _problem_starts(system: GearSystem, table: DesignTable, mesh: str) -> np.ndarray:

@@ -35,6 +35,18 @@ def parse_duty_cycle(table, method: str, convert) -> dict:
             f"[duty_cycle] does not apply to method {method!r}: expected method "
             "'timedomain' (a load case is an operating point: torque and input speed)"
         )
+    _check_lists(table)
+    out = {
+        key: np.array([convert(key, v) for v in table[key]], dtype=float)
+        for key in ("torque", "input_speed")
+    }
+    out["share"] = _shares(table["share"])
+    return out
+
+
+def _check_lists(table: dict) -> None:
+    """Exactly the keys torque, input_speed and share, lists of one length (the load
+    cases), at most MAX_LOAD_CASES."""
     unknown = sorted(set(table) - set(_KEYS))
     if unknown:
         raise SpecError(f"[duty_cycle] key {unknown[0]!r} is unknown: expected {list(_KEYS)}")
@@ -57,12 +69,11 @@ def parse_duty_cycle(table, method: str, convert) -> dict:
         raise SpecError(
             f"[duty_cycle] has {lengths['share']} load cases: expected at most {MAX_LOAD_CASES}"
         )
-    out = {
-        key: np.array([convert(key, v) for v in table[key]], dtype=float)
-        for key in ("torque", "input_speed")
-    }
-    shares = []
-    for v in table["share"]:
+
+
+def _shares(values: list) -> np.ndarray:
+    """The shares of the operating time, normalised to sum to 1."""
+    for v in values:
         if (
             isinstance(v, bool)
             or not isinstance(v, int | float)
@@ -72,9 +83,8 @@ def parse_duty_cycle(table, method: str, convert) -> dict:
                 f"[duty_cycle] share = {v!r} is invalid: expected a number > 0 (a share of "
                 "the operating time: fractions, percent or hours; normalised to sum to 1)"
             )
-        shares.append(float(v))
-    out["share"] = np.array(shares) / math.fsum(shares)
-    return out
+    shares = [float(v) for v in values]
+    return np.array(shares) / math.fsum(shares)
 
 
 # How each output combines over the load cases (docs/spec.md, Duty cycle):
