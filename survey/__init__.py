@@ -21,14 +21,25 @@ except PackageNotFoundError:  # running from a source tree without installation
 _LAZY = {
     "run": "survey.api",
     "open_store": "survey.api",
-    "Spec": "survey.engine.spec",
-    "SpecError": "survey.engine.spec",
-    "StoreMismatch": "survey.engine.store",
-    "StoreBusy": "survey.engine.lock",
-    "PartialStore": "survey.analysis.report",
-    "DamagedStore": "survey.engine.verify",
-    "UnreadableStore": "survey.engine.storeread",
-    "ParameterError": "survey.gears.parameters",
+    "Spec": "survey.spec.model",
+    **dict.fromkeys(
+        (
+            "SurveyError",  # the base of every error below (docs/python.md)
+            "InputError",
+            "SpecError",
+            "ParameterError",
+            "SystemFileError",
+            "StoreError",
+            "StoreMismatch",
+            "UnreadableStore",
+            "DamagedStore",
+            "LockError",
+            "StoreBusy",
+            "ReportError",
+            "PartialStore",
+        ),
+        "survey.errors",
+    ),
 }
 
 __all__ = ["__version__", *_LAZY]

@@ -18,7 +18,8 @@ from engine_helpers import assert_same_store, run_here, write
 
 import survey
 from survey.cli import main
-from survey.engine.verify import DamagedStore, verify
+from survey.engine.verify import verify
+from survey.errors import DamagedStore
 
 SMALL = """\
 name = "small"
@@ -171,8 +172,8 @@ def test_a_block_written_under_a_foreign_lease_is_found(tmp_path, stores):
     from survey.engine.blocks import BlockLayout
     from survey.engine.lock import StoreLock
     from survey.engine.methods import METHODS
-    from survey.engine.spec import load_spec
     from survey.engine.store import BLOCK_DONE, write_block
+    from survey.spec.model import load_spec
 
     spec = load_spec(stores[0])
     store = _copy(stores, tmp_path)

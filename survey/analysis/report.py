@@ -11,15 +11,14 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from survey.errors import ReportError
-
 from ..engine.methods import POINT_PENDING
-from ..engine.sampling import SAMPLE
 from ..engine.store import FINISHED
 from ..engine.storeread import check_metadata, reading, require_attrs
-from ..engine.verify import DamagedStore, refuse_damaged
+from ..engine.verify import refuse_damaged
+from ..errors import DamagedStore, PartialStore
 from ..gears.mesh_orders import NOT_EXCITED
 from ..gears.schema import PARAMETERS
+from ..spec.sampling import SAMPLE
 from .figures import _DISPLAY, plot_map, plot_response, plot_sensitivity, plot_sweep, save
 from .optima import optimum
 from .sensitivity import global_sensitivity
@@ -28,7 +27,6 @@ from .sweeps import contact_loss_bands, of_interest, sweep_axis, sweep_peaks
 __all__ = [
     "RELIEF_AXES",
     "DamagedStore",
-    "PartialStore",
     "open_store",
     "output_variables",
     "report",
@@ -40,10 +38,6 @@ _PROPERTIES = ("natural_frequency", "resonant_mesh_frequency", "phasing_cancelle
 _MAX_LINES = 8
 _MAX_ROWS = 24
 _MAX_FIGURES = 48  # per variable; further combinations are listed in summary.md
-
-
-class PartialStore(ReportError):
-    """The store has pending points: optima over it would be optima of a subset."""
 
 
 def open_store(path, partial: bool = False) -> xr.Dataset:

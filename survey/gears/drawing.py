@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from survey.errors import ToothGeometryError
+
 from . import iso6336
 from .geometry import (
     double_contact_centre,
@@ -39,7 +41,6 @@ from .tooth_pairs import (
     geometry_pair_stiffness,
     mesh_pair_arguments,
 )
-from .tooth_profile import ToothGeometryError
 from .tooth_stiffness import MESH_GEARS
 
 __all__ = [
