@@ -21,8 +21,8 @@ from pathlib import Path
 import xarray as xr
 from _results import markdown_table, write_section
 
-from survey.analysis.design import design
 from survey.engine.spec import load_spec
+from survey.workflows.design import design
 
 SPEC = Path(__file__).parents[1] / "pipelines" / "design_system1.toml"
 UM = 1e-6

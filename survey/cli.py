@@ -537,7 +537,7 @@ def main(argv=None) -> int:
 
 
 def _design(args) -> int:
-    from .analysis.design import check_table, design, summary_table
+    from .workflows.design import check_table, design, summary_table
 
     try:
         result = design(

@@ -16,9 +16,9 @@ import xarray as xr
 import zarr
 from engine_helpers import assert_same_store, cli, kill_after_blocks
 
-from survey.analysis.design import check_cases, design
 from survey.cli import main
 from survey.gears import PerturbationSolution, preset
+from survey.workflows.design import check_cases, design
 
 UM = 1e-6
 SPEC = """

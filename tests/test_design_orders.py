@@ -13,12 +13,12 @@ import pytest
 import xarray as xr
 import zarr
 
-from survey.analysis.design import _relief, design
-from survey.analysis.design_check import Evaluation, Evaluator, check_executor, refine, scaled
 from survey.cli import main
 from survey.engine.design import design_problem
 from survey.engine.spec import load_spec
 from survey.gears.mesh_orders import NOT_EXCITED, not_excited
+from survey.workflows.design import _relief, design
+from survey.workflows.design_check import Evaluation, Evaluator, check_executor, refine, scaled
 
 DATA = Path(__file__).parent / "data"
 UM = 1e-6

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from survey.analysis.design import design
 from survey.cli import main
 from survey.engine.spec import load_spec, load_suite
+from survey.workflows.design import design
 from tests.store_references import differences, reference
 
 PIPELINES = Path(__file__).parents[1] / "pipelines"

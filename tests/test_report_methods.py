@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from survey.analysis.design import check_table
 from survey.analysis.report import output_variables, report
 from survey.cli import main
+from survey.workflows.design import check_table
 
 # System 1 through its first rotational mode (1815 Hz): without relief the teeth
 # separate near the resonance (Fig. 4), with TPM B (50.8 um) they do not.

@@ -796,7 +796,7 @@ def _write_recommendation(result: DesignResult, store: Path) -> None:
 
 
 def _write_report(result: DesignResult, folder: Path) -> None:
-    from .design_figures import figures
+    from ..analysis.design_figures import figures
 
     names = figures(result, folder)
     (folder / "design.md").write_text(_markdown(result, names), encoding="utf-8")
