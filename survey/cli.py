@@ -537,7 +537,8 @@ def main(argv=None) -> int:
 
 
 def _design(args) -> int:
-    from .workflows.design import check_table, design, summary_table
+    from .workflows.design import design
+    from .workflows.design_report import check_table, summary_table
 
     try:
         result = design(

@@ -17,8 +17,9 @@ from survey.cli import main
 from survey.engine.design import design_problem
 from survey.engine.spec import load_spec
 from survey.gears.mesh_orders import NOT_EXCITED, not_excited
-from survey.workflows.design import _relief, design
+from survey.workflows.design import design
 from survey.workflows.design_check import Evaluation, Evaluator, check_executor, refine, scaled
+from survey.workflows.design_result import relief_fields
 
 DATA = Path(__file__).parent / "data"
 UM = 1e-6
@@ -254,7 +255,7 @@ def test_refinement_against_a_brute_force_time_domain_grid(tmp_path):
     spec.write_text(text)
     result = design(spec, out=tmp_path / "out", scheduler="synchronous")
     refined = result.recommended["sun_tpm_amount"]
-    optimum = _relief(result.robust)
+    optimum = relief_fields(result.robust)
     problem = result.problem
     scales = np.linspace(0.5, 1.5, 11)
     grid_store = tmp_path / "grid.zarr"

@@ -12,7 +12,7 @@ import xarray as xr
 
 from survey.analysis.report import output_variables, report
 from survey.cli import main
-from survey.workflows.design import check_table
+from survey.workflows.design_report import check_table
 
 # System 1 through its first rotational mode (1815 Hz): without relief the teeth
 # separate near the resonance (Fig. 4), with TPM B (50.8 um) they do not.
