@@ -15,7 +15,7 @@ from pathlib import Path
 
 import zarr
 
-from survey.errors import StoreError
+from survey.errors import StoreError, SurveyError
 
 from .store import damaged_metadata
 
@@ -35,12 +35,13 @@ def _advice(paths) -> str:
 
 @contextlib.contextmanager
 def reading(*stores):
-    """Turn the errors of reading `stores` (paths) into UnreadableStore naming them."""
+    """Turn the errors of reading `stores` (paths) into UnreadableStore naming them; an
+    error of the package itself (a partial or damaged store, bad input) passes unchanged."""
     paths = [str(s) for s in stores]
     named = " or ".join(repr(p) for p in paths)
     try:
         yield
-    except UnreadableStore:
+    except SurveyError:
         raise
     except json.JSONDecodeError:
         damaged = [f for p in paths if Path(p).is_dir() for f in _damaged_files(p)]
