@@ -383,7 +383,7 @@ def _standard_variants(problem: DesignProblem) -> list:
     return list(variants(problem, {f"{m}_tpm_amount": 1.0 for m in problem.table.meshes}))
 
 
-def check_dataset(problem: DesignProblem, cases: dict, weights=None) -> xr.Dataset:
+def check_dataset(problem: DesignProblem, cases: dict) -> xr.Dataset:
     """The checked designs side by side: {case name: Evaluation} as one Dataset.
 
     Returns
@@ -403,40 +403,11 @@ def check_dataset(problem: DesignProblem, cases: dict, weights=None) -> xr.Datas
     """
     p = problem
     standard = _standard_variants(p)
-    names = [variant_name(p, k) for k in standard]
-    modes = sorted(set(p.modes))
-    orders = sorted(set(p.mesh_orders))
-    points = p.table.check["points"]
-    shape = (len(cases), len(standard), len(modes), len(orders))
-    amplitude = np.full(shape + (points,), np.nan)
-    td, pert = np.full(shape, np.nan), np.full(shape, np.nan)
-    frequency = np.full((len(modes), len(orders), points), np.nan)
-    for c, evaluation in enumerate(cases.values()):
-        own = list(evaluation.variants)
-        for v, (torque, errors) in enumerate(standard):
-            # the evaluation's variant of the same torque and amount errors (none on an
-            # unmodified gear)
-            relieved = [evaluation.fields[f"{m}_tpm_amount"] > 0 for m in p.table.meshes]
-            key = (torque, tuple(e if r else 0.0 for e, r in zip(errors, relieved, strict=True)))
-            match = own.index(key)
-            for (mode, order), (f, a) in evaluation.sweeps.items():
-                i, j = modes.index(mode), orders.index(order)
-                frequency[i, j] = f
-                amplitude[c, v, i, j] = a[match]
-                td[c, v, i, j] = evaluation.peak[mode, order][match]
-                pert[c, v, i, j] = evaluation.predicted[mode, order][match]
+    modes, orders = sorted(set(p.modes)), sorted(set(p.mesh_orders))
+    frequency, amplitude, td, pert = _side_by_side(p, cases, standard, modes, orders)
     weight = dict(zip(p.targets, p.weights, strict=True))
     w = np.array([[weight.get((m, o), np.nan) for o in orders] for m in modes])
-    with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
-        # a failed sweep is NaN, and so is every worst case over it alone
-        warnings.simplefilter("ignore", RuntimeWarning)
-        per_order = np.nanmax(td, axis=1) / np.nanmax(pert, axis=1)  # (case, mode, order)
-        distance = np.where(np.isfinite(per_order), np.abs(np.log(per_order)), -1.0)
-        pick = np.argmax(distance, axis=-1)
-        agreement = np.take_along_axis(per_order, pick[..., None], -1)[..., 0]
-        td_mode, pert_mode = np.nanmax(td, axis=(1, 3)), np.nanmax(pert, axis=(1, 3))
-        td_worst = np.nanmax(np.nanmax(td, axis=1) * w, axis=(1, 2))
-        pert_worst = np.nanmax(np.nanmax(pert, axis=1) * w, axis=(1, 2))
+    worst = _worst_cases(td, pert, w)
     metres = {"units": "m"}
     relief = {
         name: ("case", [e.fields.get(name, getattr(p.system, name)) for e in cases.values()],
@@ -444,47 +415,26 @@ def check_dataset(problem: DesignProblem, cases: dict, weights=None) -> xr.Datas
         for name in _RELIEF
     }  # fmt: skip
     dims4 = ("case", "variant", "mode", "mesh_order")
+    data = {
+        "sun_rotation_order_amplitude": (
+            (*dims4, "point"), amplitude,
+            {**metres, "long_name": "sun rotation amplitude at the mesh order (time domain)"},
+        ),
+        "timedomain_order_peak": (
+            dims4, td, {**metres, "long_name": "largest of it along the sweep"},
+        ),
+        "perturbation_order_peak": (
+            dims4, pert,
+            {**metres, "long_name": "sun rotation peak, perturbation solution (Eq. 29)"},
+        ),
+    }  # fmt: skip
+    data.update({name: (dims, values, {"units": units, "long_name": long_name})
+                 for name, (dims, values, units, long_name) in worst.items()})  # fmt: skip
     return xr.Dataset(
-        {
-            "sun_rotation_order_amplitude": (
-                (*dims4, "point"),
-                amplitude,
-                {**metres, "long_name": "sun rotation amplitude at the mesh order (time domain)"},
-            ),
-            "timedomain_order_peak": (
-                dims4, td, {**metres, "long_name": "largest of it along the sweep"},
-            ),
-            "perturbation_order_peak": (
-                dims4, pert,
-                {**metres, "long_name": "sun rotation peak, perturbation solution (Eq. 29)"},
-            ),
-            "timedomain_peak": (
-                ("case", "mode"), td_mode,
-                {**metres, "long_name": "worst time-domain peak over the mode's orders and "
-                 "the variants"},
-            ),
-            "perturbation_peak": (
-                ("case", "mode"), pert_mode,
-                {**metres, "long_name": "worst perturbation peak (Eq. 29) over the mode's "
-                 "orders and the variants"},
-            ),
-            "agreement": (
-                ("case", "mode"), agreement,
-                {"units": "1", "long_name": "timedomain_peak / perturbation_peak of the "
-                 "worst variant, the order farthest from 1"},
-            ),
-            "timedomain_worst": (
-                "case", td_worst,
-                {**metres, "long_name": "worst weighted time-domain peak of the design"},
-            ),
-            "perturbation_worst": (
-                "case", pert_worst,
-                {**metres, "long_name": "worst weighted perturbation peak of the design"},
-            ),
-        },
+        data,
         coords={
             "case": np.array(list(cases), dtype=object),
-            "variant": np.array(names, dtype=object),
+            "variant": np.array([variant_name(p, k) for k in standard], dtype=object),
             "mode": modes,
             "mesh_order": orders,
             "mesh_frequency": (
@@ -500,6 +450,62 @@ def check_dataset(problem: DesignProblem, cases: dict, weights=None) -> xr.Datas
             "tolerance_amount": float(p.table.tolerance_amount),
         },
     )  # fmt: skip
+
+
+def _side_by_side(p: DesignProblem, cases: dict, standard: list, modes: list, orders: list):
+    """(mesh frequency (mode, order, point), amplitude (case, variant, mode, order,
+    point), time-domain and perturbation peaks (case, variant, mode, order)) of the
+    checked designs, each variant at its place in `standard`; NaN where a mode is not
+    protected at an order."""
+    points = p.table.check["points"]
+    shape = (len(cases), len(standard), len(modes), len(orders))
+    amplitude = np.full(shape + (points,), np.nan)
+    td, pert = np.full(shape, np.nan), np.full(shape, np.nan)
+    frequency = np.full((len(modes), len(orders), points), np.nan)
+    for c, evaluation in enumerate(cases.values()):
+        own = list(evaluation.variants)
+        relieved = [evaluation.fields[f"{m}_tpm_amount"] > 0 for m in p.table.meshes]
+        for v, (torque, errors) in enumerate(standard):
+            # the evaluation's variant of the same torque and amount errors (none on an
+            # unmodified gear)
+            key = (torque, tuple(e if r else 0.0 for e, r in zip(errors, relieved, strict=True)))
+            match = own.index(key)
+            for (mode, order), (f, a) in evaluation.sweeps.items():
+                i, j = modes.index(mode), orders.index(order)
+                frequency[i, j] = f
+                amplitude[c, v, i, j] = a[match]
+                td[c, v, i, j] = evaluation.peak[mode, order][match]
+                pert[c, v, i, j] = evaluation.predicted[mode, order][match]
+    return frequency, amplitude, td, pert
+
+
+def _worst_cases(td: np.ndarray, pert: np.ndarray, w: np.ndarray) -> dict:
+    """{name: (dims, values, units, long_name)} of the worst peaks per (case, mode) and per
+    case (weighted by `w` (mode, order)) and the agreement of the two models, from the
+    time-domain and perturbation peaks `td`, `pert` (case, variant, mode, order) [m]."""
+    with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
+        # a failed sweep is NaN, and so is every worst case over it alone
+        warnings.simplefilter("ignore", RuntimeWarning)
+        per_order = np.nanmax(td, axis=1) / np.nanmax(pert, axis=1)  # (case, mode, order)
+        distance = np.where(np.isfinite(per_order), np.abs(np.log(per_order)), -1.0)
+        pick = np.argmax(distance, axis=-1)
+        agreement = np.take_along_axis(per_order, pick[..., None], -1)[..., 0]
+        td_mode, pert_mode = np.nanmax(td, axis=(1, 3)), np.nanmax(pert, axis=(1, 3))
+        td_worst = np.nanmax(np.nanmax(td, axis=1) * w, axis=(1, 2))
+        pert_worst = np.nanmax(np.nanmax(pert, axis=1) * w, axis=(1, 2))
+    by_mode = ("case", "mode")
+    return {
+        "timedomain_peak": (by_mode, td_mode, "m", "worst time-domain peak over the "
+                            "mode's orders and the variants"),
+        "perturbation_peak": (by_mode, pert_mode, "m", "worst perturbation peak (Eq. 29) "
+                              "over the mode's orders and the variants"),
+        "agreement": (by_mode, agreement, "1", "timedomain_peak / perturbation_peak of the "
+                      "worst variant, the order farthest from 1"),
+        "timedomain_worst": ("case", td_worst, "m",
+                             "worst weighted time-domain peak of the design"),
+        "perturbation_worst": ("case", pert_worst, "m",
+                               "worst weighted perturbation peak of the design"),
+    }  # fmt: skip
 
 
 def agreement_flags(check: xr.Dataset) -> list[tuple]:

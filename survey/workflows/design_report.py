@@ -57,7 +57,7 @@ def summary_table(result: DesignResult) -> str:
     equivalent grid's best, unmodified (markdown); amount, start roll angle and relief
     length of each relieved gear; preceded by what is protected at which order."""
     head = "\n".join(_excitation_lines(result))
-    r, t, system = result.robust, result.problem.table, result.problem.system
+    r, t = result.robust, result.problem.table
     if r is None:
         return head
     header = "| design |"
@@ -68,27 +68,11 @@ def summary_table(result: DesignResult) -> str:
         )
     header += " worst case [um] | reduction vs unmodified |"
     rows = [header, "|---" * (3 + 3 * len(r.meshes)) + "|"]
-
-    def row(name, amounts, starts, worst, bands=False):
-        cells = [name]
-        for m in r.meshes:
-            if amounts[m] == 0:
-                cells += ["0 (unmodified)", "-", "-"]
-                continue
-            a, s = f"{amounts[m] / UM:.2f}", f"{starts[m] / DEG:.3f}"
-            if bands:
-                (lo, hi), (s_lo, s_hi) = r.amount_band[m], r.start_band[m]
-                a += f" (band {lo / UM:.2f} to {hi / UM:.2f})"
-                s += f" (band {s_lo / DEG:.3f} to {s_hi / DEG:.3f})"
-            cells += [a, s, f"{float(system.relief_length(m, starts[m])):.3f}"]
-        marked = " (worse than unmodified)" if worst > r.unmodified_worst else ""
-        cells += [f"{worst / UM:.4g}{marked}", _reduction(worst, r.unmodified_worst)]
-        return "| " + " | ".join(cells) + " |"
-
     rec = result.recommended
     refined = rec != relief_fields(r)
     rows.append(
-        row(
+        _design_row(
+            result,
             "recommended (time-domain refined)" if refined else "recommended",
             {m: rec[f"{m}_tpm_amount"] for m in r.meshes},
             {m: rec.get(f"{m}_tpm_start", r.start[m]) for m in r.meshes},
@@ -97,23 +81,52 @@ def summary_table(result: DesignResult) -> str:
         )
     )
     if refined:
-        rows.append(row("perturbation optimum", r.amount, r.start, r.worst, bands=True))
+        rows.append(
+            _design_row(result, "perturbation optimum", r.amount, r.start, r.worst, bands=True)
+        )
     if np.isfinite(r.grid_worst):
         shape = (
             " x ".join(f"{r.starts[m].size} {m} starts" for m in r.meshes if len(r.meshes) == 1)
             or "the recommended starts"
         )
-        rows.append(
-            row(
-                f"best of the equivalent grid ({t.grid_step / UM:g} um x {shape})",
-                r.grid_amount,
-                r.grid_start,
-                r.grid_worst,
-            )
-        )
+        name = f"best of the equivalent grid ({t.grid_step / UM:g} um x {shape})"
+        rows.append(_design_row(result, name, r.grid_amount, r.grid_start, r.grid_worst))
     rows.append(
         "| unmodified |" + " 0 | - | - |" * len(r.meshes) + f" {r.unmodified_worst / UM:.4g} | - |"
     )
+    edges = _band_edges(result)
+    if edges:  # the band goes on beyond what was searched
+        rows.append(
+            "\n(grid edge: the " + " and ".join(edges) + " band reaches the end of the "
+            "range searched; widen the starts or amount bounds of that gear to see all of it)"
+        )
+    return head + "\n\n" + "\n".join(rows)
+
+
+def _design_row(result: DesignResult, name, amounts, starts, worst, bands=False) -> str:
+    """One design of the summary table: per relieved gear its amount and start (with
+    their bands when `bands`) and relief length, then its worst case [m] and reduction."""
+    r, system = result.robust, result.problem.system
+    cells = [name]
+    for m in r.meshes:
+        if amounts[m] == 0:
+            cells += ["0 (unmodified)", "-", "-"]
+            continue
+        a, s = f"{amounts[m] / UM:.2f}", f"{starts[m] / DEG:.3f}"
+        if bands:
+            (lo, hi), (s_lo, s_hi) = r.amount_band[m], r.start_band[m]
+            a += f" (band {lo / UM:.2f} to {hi / UM:.2f})"
+            s += f" (band {s_lo / DEG:.3f} to {s_hi / DEG:.3f})"
+        cells += [a, s, f"{float(system.relief_length(m, starts[m])):.3f}"]
+    marked = " (worse than unmodified)" if worst > r.unmodified_worst else ""
+    cells += [f"{worst / UM:.4g}{marked}", _reduction(worst, r.unmodified_worst)]
+    return "| " + " | ".join(cells) + " |"
+
+
+def _band_edges(result: DesignResult) -> list[str]:
+    """`<gear> start` or `<gear> amount` for each band that reaches an end of the range
+    searched."""
+    r, t = result.robust, result.problem.table
     edges = []
     for m in r.meshes:
         for name, band, values in (
@@ -122,12 +135,7 @@ def summary_table(result: DesignResult) -> str:
         ):
             if np.isclose(band[0], values.min()) or np.isclose(band[1], values.max()):
                 edges.append(f"{m} {name}")
-    if edges:  # the band goes on beyond what was searched
-        rows.append(
-            "\n(grid edge: the " + " and ".join(edges) + " band reaches the end of the "
-            "range searched; widen the starts or amount bounds of that gear to see all of it)"
-        )
-    return head + "\n\n" + "\n".join(rows)
+    return edges
 
 
 def check_table(check: xr.Dataset) -> str:
@@ -193,6 +201,21 @@ _RELIEF_WORDS = {
 
 
 def design_markdown(result: DesignResult, figures: list[str]) -> str:
+    """design.md: the problem, the summary table, each protected mode's peaks, the
+    time-domain check (when run) and the figures (`figures`: their file names)."""
+    lines = [*_problem_lines(result), "", summary_table(result), ""]
+    if result.robust is None:
+        return "\n".join(lines) + "\n"
+    lines += _mode_peak_lines(result)
+    if result.check is not None:
+        lines += _check_lines(result)
+    lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figures]
+    return "\n".join(lines) + "\n"
+
+
+def _problem_lines(result: DesignResult) -> list[str]:
+    """The title and what was designed: system, objective, modes, torques, tolerances,
+    the relief searched and its band."""
     p, t, r = result.problem, result.problem.table, result.robust
     modes = (
         ", ".join(
@@ -201,7 +224,7 @@ def design_markdown(result: DesignResult, figures: list[str]) -> str:
         )
         or "none excited"
     )
-    lines = [
+    return [
         f"# Relief design: {result.spec.name}",
         "",
         f"System {result.spec.system!r}, {p.stiffness_model} stiffness, damping ratio "
@@ -223,24 +246,25 @@ def design_markdown(result: DesignResult, figures: list[str]) -> str:
             if r is not None
             else "."
         ),
-        "",
-        summary_table(result),
-        "",
     ]
-    if r is None:
-        return "\n".join(lines) + "\n"
-    lines += [
+
+
+def _mode_peak_lines(result: DesignResult) -> list[str]:
+    """What the worst case covers, then the objective of each protected (mode, order)
+    and torque at the recommended and the unmodified design."""
+    objective = result.problem.table.objective
+    lines = [
         "The worst case of a design is over the protected (mode, order) pairs, the "
         "torques (their ends cover a range: the peak is affine in the load), the amount "
         "tolerance (exact) and the start tolerance (its ends and the nominal start). The "
         "equivalent grid is judged by the same worst case.",
         "",
-        f"## {t.objective} of each protected mode and order at the recommended design [um]",
+        f"## {objective} of each protected mode and order at the recommended design [um]",
         "",
         "| mode | mesh order | torque [N m] | recommended | unmodified | reduction |",
         "|---|---|---|---|---|---|",
     ]
-    peaks = result.mode_peaks[t.objective]
+    peaks = result.mode_peaks[objective]
     for j in range(peaks.sizes["target"]):
         for torque in peaks["torque"].values:
             at = peaks.isel(target=j).sel(torque=torque)
@@ -249,45 +273,47 @@ def design_markdown(result: DesignResult, figures: list[str]) -> str:
                 f"| {int(peaks['mode'][j])} | {int(peaks['mesh_order'][j])} | {torque:g} | "
                 f"{rec / UM:.4g} | {unm / UM:.4g} | {_reduction(rec, unm)} |"
             )
-    if result.check is not None:
-        c = result.check
-        refined = result.refinement
+    return lines
+
+
+def _check_lines(result: DesignResult) -> list[str]:
+    """The time-domain check section: how the sweeps were run, the check table, the
+    refinement (when run) and where the sweeps are stored."""
+    c, t = result.check, result.problem.table
+    lines = [
+        "",
+        "## Time-domain check",
+        "",
+        f"Nonlinear model (tooth contact and separation), torques "
+        f"{', '.join(f'{x:g}' for x in c.attrs['torques'])} N m and amount errors +/- "
+        f"{c.attrs['tolerance_amount'] / UM:g} um on each relieved gear (the design's "
+        f"worst case), downward sweeps of {c.sizes['point']} mesh frequencies over +/- "
+        f"{t.check['span']:g} % of each resonance f_i / l, {c.attrs['cycles']} mesh cycles "
+        f"per point ({c.attrs['record_cycles']} recorded); peak: the largest sun rotation "
+        "amplitude at the resonance's mesh order along the sweep, worst over the "
+        "variants and the mode's orders ('sweep end': largest at an end of the sweep, "
+        "off-resonance response that the perturbation peak does not include); "
+        "agreement: time domain / perturbation.",
+        "",
+        check_table(c),
+    ]
+    if t.check["refine"]:
         lines += [
             "",
-            "## Time-domain check",
-            "",
-            f"Nonlinear model (tooth contact and separation), torques "
-            f"{', '.join(f'{x:g}' for x in c.attrs['torques'])} N m and amount errors +/- "
-            f"{c.attrs['tolerance_amount'] / UM:g} um on each relieved gear (the design's "
-            f"worst case), downward sweeps of {c.sizes['point']} mesh frequencies over +/- "
-            f"{t.check['span']:g} % of each resonance f_i / l, {c.attrs['cycles']} mesh cycles "
-            f"per point ({c.attrs['record_cycles']} recorded); peak: the largest sun rotation "
-            "amplitude at the resonance's mesh order along the sweep, worst over the "
-            "variants and the mode's orders ('sweep end': largest at an end of the sweep, "
-            "off-resonance response that the perturbation peak does not include); "
-            "agreement: time domain / perturbation.",
-            "",
-            check_table(c),
+            f"Refined on the time-domain model: {result.refinement.sizes['evaluation']} "
+            "designs evaluated along the line that scales the perturbation optimum's amounts "
+            "(golden section, bracket 0.5-1.5x, to "
+            f"{t.check['refine_tolerance'] / UM:g} um or {t.check['refine_evaluations']} "
+            "evaluations); the recommendation is the best design evaluated, group "
+            f"`{DESIGN_STORE}/{REFINE_GROUP}`.",
         ]
-        if t.check["refine"]:
-            lines += [
-                "",
-                f"Refined on the time-domain model: {refined.sizes['evaluation']} designs "
-                "evaluated along the line that scales the perturbation optimum's amounts "
-                "(golden section, bracket 0.5-1.5x, to "
-                f"{t.check['refine_tolerance'] / UM:g} um or {t.check['refine_evaluations']} "
-                "evaluations); the recommendation is the best design evaluated, group "
-                f"`{DESIGN_STORE}/{REFINE_GROUP}`.",
-            ]
-        lines += [
-            "",
-            "The sweeps are engine surveys in this design's store, one per evaluated design "
-            f"and protected (mode, order): `{DESIGN_STORE}/{EVALUATION_GROUP}/<k>/"
-            "mode<N>_order<l>` (the variants along `system`; `survey status` and "
-            "`survey verify` take them).",
-        ]
-    lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figures]
-    return "\n".join(lines) + "\n"
+    return lines + [
+        "",
+        "The sweeps are engine surveys in this design's store, one per evaluated design "
+        f"and protected (mode, order): `{DESIGN_STORE}/{EVALUATION_GROUP}/<k>/"
+        "mode<N>_order<l>` (the variants along `system`; `survey status` and "
+        "`survey verify` take them).",
+    ]
 
 
 def write_report(result: DesignResult, folder: Path) -> None:
