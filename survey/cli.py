@@ -16,7 +16,7 @@ from pathlib import Path
 from . import __version__
 from .engine.guards import MAX_POINTS, SizeLimits
 from .engine.run import run_survey
-from .engine.schedulers import SCHEDULERS
+from .engine.schedulers import AUTO_SECONDS, DEFAULT_WORKERS, SCHEDULERS
 from .engine.spec import SpecError
 from .errors import InputError, LockError, ReportError, StoreError, SurveyError
 
@@ -232,10 +232,11 @@ _STORE = ("store", {"help": "zarr store path"})
 # Where surveys run, declared once for every command that runs them.
 _RUNS = (
     ("--scheduler", {"default": "auto", "help": "where the surveys run: auto (default: in this "
-                     "process when predicted under 2 s of one core, else a local Dask "
-                     f"cluster), {', '.join(s for s in SCHEDULERS if s != 'auto')} or "
-                     "tcp://HOST:PORT"}),
-    ("--workers", {"type": int, "help": "worker processes, threads or jobs (default 2)"}),
+                     f"process when predicted under {AUTO_SECONDS:g} s of one core, else a "
+                     f"local Dask cluster), {', '.join(s for s in SCHEDULERS if s != 'auto')} "
+                     "or tcp://HOST:PORT"}),
+    ("--workers", {"type": int, "help": "worker processes, threads or jobs (default "
+                   f"{DEFAULT_WORKERS})"}),
     ("--overwrite", {"action": "store_true",
                      "help": "replace a store (or design) made from another spec"}),
     ("--no-progress", {"action": "store_true", "help": "no progress bar"}),
