@@ -56,6 +56,8 @@ def _print_messages(messages) -> None:
 
 
 def _run_one(spec, args) -> int:
+    from .engine.store_summary import run_lines
+
     summary = run_survey(
         spec,
         store=args.store,
@@ -67,21 +69,7 @@ def _run_one(spec, args) -> int:
         reuse=args.reuse,
     )
     _print_messages(summary.messages)
-    if len(summary.messages) > _SHOWN_MESSAGES:
-        more = len(summary.messages) - _SHOWN_MESSAGES
-        print(f"  ... {more} more in the store's block_error", file=sys.stderr)
-    print(
-        f"{summary.computed_blocks:,} blocks computed, {summary.resumed_blocks:,} resumed, "
-        + (f"{summary.reused_points:,} points reused, " if args.reuse else "")
-        + f"{summary.failed_blocks:,} failed, {summary.lost_blocks:,} lost; "
-        f"{summary.store_failed_points:,} of {summary.n_points:,} points failed in the store; "
-        f"{summary.seconds:.1f} s; store {summary.store}",
-        file=sys.stderr,
-    )
-    print(
-        f"next: survey report {summary.store}   (or xarray.open_zarr({str(summary.store)!r}))",
-        file=sys.stderr,
-    )
+    print(*run_lines(summary, _SHOWN_MESSAGES, bool(args.reuse)), sep="\n", file=sys.stderr)
     return EXIT_OK if summary.ok else EXIT_FAILED
 
 

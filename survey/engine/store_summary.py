@@ -1,6 +1,6 @@
-"""What `survey status` and `survey verify` say of a store, as lines of text: its
-blocks, lease and results version; what verify found damaged or intact, and what a
-repair left."""
+"""What `survey run`, `survey status` and `survey verify` say of a store, as lines of
+text: what a run did to it; its blocks, lease and results version; what verify found
+damaged or intact, and what a repair left."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from .store import (
 from .storeread import UnreadableStore, require_attrs
 from .verify import Damage, repair, verify
 
-__all__ = ["damage_lines", "intact_line", "status_lines", "verify_lines"]
+__all__ = ["damage_lines", "intact_line", "run_lines", "status_lines", "verify_lines"]
 
 _SHOWN_BLOCKS = 50  # damaged blocks listed one a line; the rest counted
 
@@ -147,3 +147,23 @@ def _verified(path, repairing: bool) -> tuple[list[str], bool]:
         f"repaired: {left.pending_blocks - damage.pending_blocks:,} blocks marked "
         "pending; `survey run` with the same spec recomputes exactly those",
     ], True
+
+
+def run_lines(summary, shown: int, reused: bool) -> list[str]:
+    """What `survey run` says after its `shown` first failure messages: how many more
+    the store keeps, the blocks computed, resumed (points reused when `reused`), failed
+    and lost, the failed points, the time and where to look next."""
+    lines = []
+    if len(summary.messages) > shown:
+        lines.append(f"  ... {len(summary.messages) - shown} more in the store's block_error")
+    lines.append(
+        f"{summary.computed_blocks:,} blocks computed, {summary.resumed_blocks:,} resumed, "
+        + (f"{summary.reused_points:,} points reused, " if reused else "")
+        + f"{summary.failed_blocks:,} failed, {summary.lost_blocks:,} lost; "
+        f"{summary.store_failed_points:,} of {summary.n_points:,} points failed in the store; "
+        f"{summary.seconds:.1f} s; store {summary.store}"
+    )
+    lines.append(
+        f"next: survey report {summary.store}   (or xarray.open_zarr({str(summary.store)!r}))"
+    )
+    return lines
