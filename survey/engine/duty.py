@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from .outputs import DUTY_RULES
+
 __all__ = ["COMBINE", "LOAD_CASE", "combine", "combined_name", "parse_duty_cycle"]
 
 LOAD_CASE = "load_case"
@@ -81,32 +83,9 @@ def parse_duty_cycle(table, method: str, convert) -> dict:
     return out
 
 
-# How each output combines over the load cases (docs/spec.md, Duty cycle):
-# "rms": sqrt(sum_i s_i x_i^2); "max": max_i x_i; "mean": sum_i s_i x_i.
-COMBINE = {
-    "sun_rotation_rms": "rms",
-    "planet_rotation_rms": "rms",
-    "planet_translation_rms": "rms",
-    "perturbation_sun_rotation_rms": "rms",
-    "perturbation_planet_rotation_rms": "rms",
-    "perturbation_planet_translation_rms": "rms",
-    "sun_mesh_force_rms": "rms",
-    "ring_mesh_force_rms": "rms",
-    "sun_rotation_orders": "rms",
-    "sun_dte_orders": "rms",
-    "ring_dte_orders": "rms",
-    "contact_loss": "mean",
-    "pair_contact_loss": "mean",
-    "sun_mesh_force_peak": "max",
-    "ring_mesh_force_peak": "max",
-    "sun_static_mesh_force_peak": "max",
-    "ring_static_mesh_force_peak": "max",
-    "sun_dynamic_factor": "max",
-    "ring_dynamic_factor": "max",
-    "load_sharing_factor": "max",
-    "sun_dte_peak_to_peak": "max",
-    "ring_dte_peak_to_peak": "max",
-}
+# How each output combines over the load cases (docs/spec.md, Duty cycle), declared in
+# the output schema: "rms": sqrt(sum_i s_i x_i^2); "max": max_i x_i; "mean": sum_i s_i x_i.
+COMBINE = DUTY_RULES
 RULE_TEXT = {
     "rms": "root of the share-weighted mean square over the load cases",
     "max": "largest over the load cases",

@@ -11,24 +11,25 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..gears import MODE_TYPES, PEAK_OUTPUTS, PerturbationSolution, modes
+from ..gears import PEAK_OUTPUTS, PerturbationSolution, modes
 from ..gears.kinematics import mesh_frequency, sun_torque
 from ..gears.matrices import lumped_model
 from ..gears.mesh_orders import available_orders, largest_unmodified, not_excited
+from ..gears.names import MESHES, RELIEF_PARAMETERS, SYSTEM_AXIS
 from ..gears.relief_optimum import optimal_amounts
 from ..gears.schema import PARAMETERS, parameters_with_role
 from ..gears.static import MESH_ORDERS, STATIC_SAMPLES, static_summary, static_waveforms
 from ..gears.stiffness import mesh_stiffness
 from .duty import COMBINE, LOAD_CASE, RULE_TEXT, combine, combined_name
+from .outputs import Output, method_outputs, method_waveforms, with_dims
 from .sampling import SAMPLE
 
 __all__ = [
     "METHODS",
-    "SYSTEM_AXIS",
     "SYSTEM_PARAMETERS",
     "BlockResult",
     "Method",
@@ -38,8 +39,6 @@ __all__ = [
 
 POINT_PENDING, POINT_OK, POINT_FAILED = 0, 1, 2
 SPEED_AXES = ("mesh_frequency", "input_speed")  # the time domain's sweep axis, one of
-SYSTEM_AXIS = "system"
-MESH_LABELS = (("sun", "sun-planet"), ("ring", "ring-planet"))  # mesh type, its name
 # Parameters of a gear system, stated in a spec or a system file.
 SYSTEM_PARAMETERS = parameters_with_role("model", "drawing")
 
@@ -49,15 +48,19 @@ def _settings(*names: str) -> dict:
     return {name: PARAMETERS[name].default for name in names}
 
 
-@dataclass(frozen=True)
-class Output:
-    """One output variable: name, units, long_name; extra trailing dims; dtype."""
+def _vectorised(method: str) -> frozenset:
+    """The axes the schema marks as spanned by `method` in one numpy call."""
+    return frozenset(name for name, p in PARAMETERS.items() if method in p.vectorised)
 
-    name: str
-    units: str
-    long_name: str
-    extra_dims: tuple[str, ...] = ()
-    dtype: str = "float64"
+
+def check_sweepable(spec, method) -> None:
+    """ValueError for a grid axis the schema marks as a setting, not a survey axis."""
+    for name in method.parameters:
+        if name in spec.grid and not PARAMETERS[name].sweepable:
+            raise ValueError(
+                f"parameter {name!r} cannot be a survey axis of method "
+                f"{method.name!r}: expected it in [parameters]"
+            )
 
 
 @dataclass
@@ -219,7 +222,7 @@ def check_stiffness(spec) -> None:
     `fourier` for a system without Fourier data): a system never borrows another's."""
     for name in spec.system_names:
         system = spec.base_system(name)
-        for mesh in ("sun", "ring"):
+        for mesh in MESHES:
             try:
                 mesh_stiffness(system, mesh, spec.stiffness_model, with_tpm=False)
             except ValueError as err:
@@ -235,16 +238,7 @@ class ModesMethod(Method):
 
     name = "modes"
     parameters = {}
-    outputs = (
-        Output("natural_frequency", "Hz", "natural frequency", ("mode_index",)),
-        Output(
-            "mode_type",
-            "1",
-            "mode type (" + ", ".join(MODE_TYPES) + ")",
-            ("mode_index",),
-            dtype="str",
-        ),
-    )
+    outputs = method_outputs(name)
     group_cost = 3e-4
 
     def extra_coords(self, spec):
@@ -276,47 +270,9 @@ class PerturbationMethod(Method):
 
     name = "perturbation"
     parameters = _settings("mode", "mesh_order")
-    outputs = (
-        Output("natural_frequency", "Hz", "natural frequency of the resonant mode"),
-        Output(
-            "resonant_mesh_frequency",
-            "Hz",
-            "mesh frequency of the resonance at mesh_order l (natural frequency / l)",
-        ),
-        Output(
-            "phasing_cancelled",
-            "1",
-            "1 where the planet phasing cancels mesh_order l's forcing of the mode "
-            "(equally spaced planets: unless l z_s is divisible by N), else 0",
-        ),
-        Output("sun_rotation_peak", "m", "peak sun rotational deflection u_s at resonance"),
-        Output("planet_rotation_peak", "m", "peak planet rotational deflection u_n at resonance"),
-        Output(
-            "planet_translation_peak", "m", "peak planet translational deflection at resonance"
-        ),
-        *(
-            out
-            for mesh, label in MESH_LABELS
-            for out in (
-                Output(
-                    f"{mesh}_mesh_force_amplitude",
-                    "N",
-                    f"dynamic {label} mesh force amplitude at resonance, first-order "
-                    "estimate k_mean |b_n . v| a (largest over the planets)",
-                ),
-                Output(
-                    f"{mesh}_dynamic_factor",
-                    "1",
-                    f"dynamic factor K_v of the {label} mesh at resonance, first-order "
-                    "estimate: (mean mesh force + amplitude) / mean mesh force",
-                ),
-            )
-        ),
-    )
+    outputs = method_outputs(name)
     invalid = "point(s) with an invalid relief shape (relief length outside (0, contact_ratio/2])"
-    vector_axes = frozenset(
-        {"sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start", "ring_tpm_start", "damping_ratio"}
-    )
+    vector_axes = _vectorised(name)
     group_cost = 3e-3
     point_cost = 1e-7
 
@@ -398,11 +354,7 @@ class PerturbationMethod(Method):
         solution = PerturbationSolution(
             system, spec.stiffness_model, method_values["mode"], method_values["mesh_order"]
         )
-        relief = {
-            k: arrays[k]
-            for k in ("sun_tpm_amount", "sun_tpm_start", "ring_tpm_amount", "ring_tpm_start")
-            if k in arrays
-        }
+        relief = {k: arrays[k] for k in RELIEF_PARAMETERS if k in arrays}
         damping = arrays.get("damping_ratio")
         peaks = solution.peaks(damping, **relief)
         result = {
@@ -452,37 +404,6 @@ def _planet_numbers(spec) -> np.ndarray:
 HISTORY_LIMIT = 2_000_000_000  # bytes of waveforms a store may hold (uncompressed)
 
 
-def _history_outputs(along: str, where: str) -> tuple[Output, ...]:
-    """Waveforms along `along` (`time` or `mesh_position`), per planet where it applies."""
-    out = [Output("sun_rotation_history", "m", f"sun rotational deflection u_s {where}", (along,))]
-    for mesh, label in MESH_LABELS:
-        out += [
-            Output(
-                f"{mesh}_mesh_deflection_history",
-                "m",
-                f"{label} mesh deflection delta_n along the line of action (transmission "
-                f"error) of each planet {where}",
-                ("planet", along),
-            ),
-            Output(
-                f"{mesh}_mesh_force_history",
-                "N",
-                f"{label} mesh force (sum over tooth pairs of k_b max(delta - h_b, 0)) of "
-                f"each planet {where}",
-                ("planet", along),
-            ),
-        ]
-    out.append(
-        Output(
-            "planet_bearing_load_history",
-            "N",
-            f"planet bearing load of each planet {where}",
-            ("planet", along),
-        )
-    )
-    return tuple(out)
-
-
 def _history_values(waves: dict, n_planets: int, planets: int) -> dict:
     """Method outputs from waveforms (mesh rows: sun meshes then ring meshes), the
     per-planet ones padded with NaN up to `planets`; leading axes kept."""
@@ -519,51 +440,6 @@ def check_history_size(spec, method) -> None:
         )
 
 
-def _mesh_outputs() -> tuple[Output, ...]:
-    """Per mesh type: dynamic mesh force, dynamic factor, DTE and its mesh orders."""
-    out = []
-    for mesh, label in MESH_LABELS:
-        out += [
-            Output(
-                f"{mesh}_mesh_force_peak",
-                "N",
-                f"largest dynamic {label} mesh force (sum over tooth pairs of "
-                "k_b max(delta - h_b, 0)) over the recorded cycles and the planets",
-            ),
-            Output(
-                f"{mesh}_mesh_force_rms",
-                "N",
-                f"largest RMS (mean included) of the dynamic {label} mesh force over the planets",
-            ),
-            Output(
-                f"{mesh}_static_mesh_force_peak",
-                "N",
-                f"largest static {label} mesh force over one mesh cycle and the planets "
-                "(the reference of the dynamic factor)",
-            ),
-            Output(
-                f"{mesh}_dynamic_factor",
-                "1",
-                f"dynamic factor K_v of the {label} mesh: {mesh}_mesh_force_peak / "
-                f"{mesh}_static_mesh_force_peak",
-            ),
-            Output(
-                f"{mesh}_dte_peak_to_peak",
-                "m",
-                f"largest peak-to-peak dynamic transmission error (mesh deflection along the "
-                f"line of action) of the {label} meshes",
-            ),
-            Output(
-                f"{mesh}_dte_orders",
-                "m",
-                f"largest amplitude over the planets of mesh orders 1-5 of the {label} "
-                "dynamic transmission error",
-                ("mesh_order",),
-            ),
-        ]
-    return tuple(out)
-
-
 class TimeDomainMethod(Method):
     """Slow sweep of mesh frequency with every tooth pair's contact (model 1)."""
 
@@ -581,75 +457,13 @@ class TimeDomainMethod(Method):
         "steady_tolerance",
         "tpm_model",
     )
-    outputs = (
-        Output("sun_rotation_rms", "m", "RMS (mean removed) of sun rotational deflection u_s"),
-        Output(
-            "planet_rotation_rms",
-            "m",
-            "largest RMS (mean removed) of planet rotational deflection u_n",
-        ),
-        Output(
-            "planet_translation_rms",
-            "m",
-            "largest RMS (mean removed) of planet translational deflection",
-        ),
-        Output(
-            "contact_loss",
-            "1",
-            "fraction of the recorded time with a mesh out of contact (tooth separation)",
-        ),
-        *(
-            Output(
-                f"perturbation_{name}_rms",
-                "m",
-                f"{name.replace('_', ' ')} RMS from the perturbation solution (Eq. 28) along "
-                "the same sweep, nearest rotational mode",
-            )
-            for name in ("sun_rotation", "planet_rotation", "planet_translation")
-        ),
-        Output(
-            "pair_contact_loss",
-            "1",
-            "fraction of the recorded time with any tooth pair out of contact "
-            "(includes separation designed in by relief)",
-        ),
-        *_mesh_outputs(),
-        Output(
-            "load_sharing_factor",
-            "1",
-            "planet load sharing factor K_gamma: largest recorded-peak planet bearing load "
-            "/ mean planet bearing load",
-        ),
-        Output(
-            "planet_load_share",
-            "1",
-            "share of the total planet bearing load carried by each planet, averaged over "
-            "the recorded cycles (1/N each when shared equally)",
-            ("planet",),
-        ),
-        Output(
-            "sun_rotation_orders",
-            "m",
-            "amplitude of mesh orders 1-5 of the sun rotational deflection u_s",
-            ("mesh_order",),
-        ),
-        Output("cycles_used", "1", "mesh cycles integrated at the point"),
-    )
-    history_outputs = (
-        *_history_outputs("time", "over the recorded cycles"),
-        Output(
-            "history_time",
-            "s",
-            "time of each recorded sample (a full Runge-Kutta step) from the start of the "
-            "recording",
-            ("time",),
-        ),
-    )
+    outputs = method_outputs(name)
+    history_outputs = method_waveforms(name)
     invalid = (
         "point(s) where the integration diverged (NaN; the next frequency restarts "
         "from the static equilibrium)"
     )
-    vector_axes = frozenset(SPEED_AXES)
+    vector_axes = _vectorised(name)
     sequential_axes = vector_axes
     group_cost = 0.2  # modes, contact tables, static start state [s]
     step_cost = 1.6e-6  # one RK4 step of system 1 on one core [s] (benchmarks/RESULTS.md)
@@ -664,20 +478,11 @@ class TimeDomainMethod(Method):
         `duty_<output>` (docs/spec.md, Duty cycle)."""
         if not spec.duty_cycle:
             return super().outputs_for(spec)
-        per_case = tuple(
-            Output(o.name, o.units, o.long_name, (LOAD_CASE, *o.extra_dims), o.dtype)
-            for o in self.outputs
-        )
+        per_case = tuple(with_dims(o, (LOAD_CASE,)) for o in self.outputs)
         combined = tuple(
-            Output(
-                combined_name(o.name),
-                o.units,
-                f"{o.long_name}: {RULE_TEXT[COMBINE[o.name]]}",
-                o.extra_dims,
-                o.dtype,
-            )
+            replace(o, name=combined_name(o.name), long_name=f"{o.long_name}: {RULE_TEXT[o.duty]}")
             for o in self.outputs
-            if o.name in COMBINE
+            if o.duty is not None
         )
         return per_case + combined
 
@@ -754,20 +559,7 @@ class TimeDomainMethod(Method):
                         "expected it in [parameters]"
                     )
         cycles, record = spec.method_value("cycles"), spec.method_value("record_cycles")
-        for name in (
-            "cycles",
-            "record_cycles",
-            "steps_per_cycle",
-            "history",
-            "segment_points",
-            "steady_tolerance",
-            *members,
-        ):
-            if name in spec.grid:
-                raise ValueError(
-                    f"parameter {name!r} cannot be a survey axis of method "
-                    "'timedomain': expected it in [parameters]"
-                )
+        check_sweepable(spec, self)
         if record > cycles:
             raise ValueError(
                 f"parameter 'record_cycles' = {record!r} is out of range: "
@@ -879,91 +671,8 @@ class StaticMethod(Method):
 
     name = "static"
     parameters = _settings("history")
-    history_outputs = _history_outputs("mesh_position", "over one mesh cycle")
-    outputs = (
-        Output(
-            "ste_rms",
-            "m",
-            "RMS (mean removed) of the loaded static transmission error "
-            "of the isolated sun-planet pair under T/N",
-        ),
-        Output("ste_peak_to_peak", "m", "peak-to-peak loaded static transmission error"),
-        Output(
-            "sun_static_rms",
-            "m",
-            "RMS (mean removed) of static sun rotational deflection over a mesh cycle",
-        ),
-        Output(
-            "sun_static_peak_to_peak",
-            "m",
-            "peak-to-peak static sun rotational deflection over a mesh cycle",
-        ),
-        Output(
-            "ste_orders",
-            "m",
-            "amplitude of mesh orders 1-5 of the sun-planet loaded static transmission error",
-            ("mesh_order",),
-        ),
-        Output(
-            "ring_ste_rms",
-            "m",
-            "RMS (mean removed) of the loaded static transmission error "
-            "of the isolated ring-planet pair under T/N",
-        ),
-        Output(
-            "ring_ste_peak_to_peak",
-            "m",
-            "peak-to-peak loaded static transmission error of the ring-planet pair",
-        ),
-        Output(
-            "ring_ste_orders",
-            "m",
-            "amplitude of mesh orders 1-5 of the ring-planet loaded static transmission error",
-            ("mesh_order",),
-        ),
-        *(
-            Output(
-                f"{mesh}_static_mesh_force_peak",
-                "N",
-                f"largest static {label} mesh force over one mesh cycle and the planets",
-            )
-            for mesh, label in MESH_LABELS
-        ),
-        *(
-            Output(
-                f"planet_{mesh}_mesh_force_peak",
-                "N",
-                f"largest static {label} mesh force of each planet over one mesh cycle",
-                ("planet",),
-            )
-            for mesh, label in MESH_LABELS
-        ),
-        Output(
-            "planet_bearing_load_mean",
-            "N",
-            "static planet bearing load of each planet, mean over one mesh cycle",
-            ("planet",),
-        ),
-        Output(
-            "planet_bearing_load_peak_to_peak",
-            "N",
-            "peak-to-peak fluctuation of each planet's static bearing load over one mesh cycle",
-            ("planet",),
-        ),
-        Output(
-            "static_planet_load_share",
-            "1",
-            "share of the total static planet bearing load carried by each planet, "
-            "mean over one mesh cycle (1/N each when shared equally)",
-            ("planet",),
-        ),
-        Output(
-            "static_load_sharing_factor",
-            "1",
-            "static load sharing factor: largest planet bearing load over one mesh cycle "
-            "/ mean planet bearing load",
-        ),
-    )
+    outputs = method_outputs(name)
+    history_outputs = method_waveforms(name)
     group_cost = 0.03
 
     def extra_coords(self, spec):
@@ -973,11 +682,7 @@ class StaticMethod(Method):
         return out
 
     def check(self, spec):
-        if "history" in spec.grid:
-            raise ValueError(
-                "parameter 'history' cannot be a survey axis of method 'static': "
-                "expected it in [parameters]"
-            )
+        check_sweepable(spec, self)
         check_history_size(spec, self)
 
     def compute_group(self, spec, system, method_values, arrays):

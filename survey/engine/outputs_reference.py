@@ -1,21 +1,28 @@
-"""docs/outputs.md, generated from the methods' output declarations: every output
-variable with its units, extra dimensions and definition (its long_name).
+"""docs/outputs.md, generated from the output schema (`survey/engine/outputs.py`): every
+output variable of each method with its units, display unit, extra dimensions,
+duty-cycle rule and definition (its long_name).
 
 Regenerate: python -m survey.engine.outputs_reference > docs/outputs.md
 """
 
 from __future__ import annotations
 
-from .methods import METHODS
+from .outputs import method_outputs, method_waveforms
+
+METHOD_NAMES = ("modes", "perturbation", "timedomain", "static")
 
 __all__ = ["outputs_markdown"]
 
 _HEAD = """# Outputs
 
-Generated from the methods' declarations (`python -m survey.engine.outputs_reference
-> docs/outputs.md`; a test keeps it current). Every output has the grid axes as its
-dimensions, in spec order, then the extra dimensions listed; its `units` and
-`long_name` attrs are the columns below. Definitions of the engineering quantities
+Generated from the output schema, `survey/engine/outputs.py` (`python -m
+survey.engine.outputs_reference > docs/outputs.md`; a test keeps it current). Every
+output has the grid axes as its dimensions, in spec order, then the extra dimensions
+listed; its `units` and `long_name` attrs are the columns below. Stores hold SI
+values; figures and reports show them in the display unit. With a `[duty_cycle]`,
+each output also runs along `load_case`, and one with a duty-cycle rule is combined
+into `duty_<output>` (docs/spec.md, Duty cycle). Waveforms (`history = true`) are
+listed after the outputs. Definitions of the engineering quantities
 (mesh force, K_v, K_gamma, DTE, mesh orders): docs/model.md. The variables beside
 the outputs (the resolved gear system, point and block status): docs/store.md.
 """
@@ -30,13 +37,16 @@ and `unmodified_<R>` [m] (R with the optimised amounts 0).
 
 def outputs_markdown() -> str:
     lines = [_HEAD]
-    for name, method in METHODS.items():
-        lines += [f"## `{name}`", "", "| output | units | extra dims | definition |"]
-        lines.append("|---|---|---|---|")
-        for out in method.outputs:
+    for name in METHOD_NAMES:
+        lines += [f"## `{name}`", ""]
+        lines.append("| output | units | display | extra dims | duty cycle | definition |")
+        lines.append("|---|---|---|---|---|---|")
+        for out in method_outputs(name) + method_waveforms(name):
             dims = ", ".join(f"`{d}`" for d in out.extra_dims)
             kind = " (text)" if out.dtype == "str" else ""
-            lines.append(f"| `{out.name}` | {out.units}{kind} | {dims} | {out.long_name} |")
+            cells = [f"`{out.name}`", out.units + kind, out.display_unit, dims]
+            cells += [(out.duty or "") if name == "timedomain" else "", out.long_name]
+            lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
         if name == "perturbation":
             lines.append(_OPTIMISE)

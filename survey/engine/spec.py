@@ -23,6 +23,7 @@ from survey.errors import InputError
 from ..gears import PEAK_OUTPUTS, STIFFNESS_MODELS, GearSystem, ParameterError
 from ..gears.drawing import Resolved
 from ..gears.relief_optimum import OPTIMISABLE
+from ..gears.names import SYSTEM_AXIS
 from ..gears.schema import PARAMETERS, RELIEF_AMOUNT_LIMIT, did_you_mean
 from ..gears.systemfile import (
     SystemDefinition,
@@ -62,7 +63,6 @@ _TOP_KEYS = {
     "duty_cycle",
 }
 _NOT_AXES = {"n_planets", "planet_angles"}  # they change the model's size
-SYSTEM_AXIS = "system"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _NAME_LIMIT = 120  # the store's folder name, with ".zarr", stays well inside 255 bytes
 MAX_AXIS_VALUES = 10_000_000

@@ -34,7 +34,8 @@ from ..gears.schema import PARAMETERS
 from .blocks import BlockLayout
 from .duty import LOAD_CASE
 from .lock import check_lease
-from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, SYSTEM_AXIS, BlockResult
+from ..gears.names import SYSTEM_AXIS
+from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult
 from .sampling import SAMPLE
 from .systems import system_variables
 

@@ -14,11 +14,10 @@ import numpy as np
 from ..gears import modes
 from ..gears.schema import PARAMETERS
 from ..gears.stiffness import system_model
-from .methods import SYSTEM_AXIS
+from ..gears.names import MESH_LABELS, SYSTEM_AXIS
 
-__all__ = ["MESH_LABELS", "system_variables"]
+__all__ = ["system_variables"]
 
-MESH_LABELS = {"sun": "sun-planet", "ring": "ring-planet"}
 _ROLES = ("model", "drawing", "derived")
 
 

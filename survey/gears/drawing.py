@@ -23,6 +23,7 @@ from scipy.optimize import brentq
 
 from . import iso6336
 from .geometry import double_contact_centre, external_contact_ratio, internal_contact_ratio
+from .names import MESHES
 from .parameters import MODEL_PARAMETERS, GearSystem, ParameterError
 from .phasing import sun_contact_start_from_geometry, sun_ring_phase
 from .schema import DERIVED, GEARS, PARAMETERS, REQUIRED
@@ -46,7 +47,6 @@ CENTRE_DISTANCE_TOLERANCE = 0.01
 # Planets can be assembled when (z_s + z_r) psi_n / (2 pi) is an integer within this
 # (a fraction of one tooth pitch: angles written to 0.01 deg pass on common gears).
 ASSEMBLY_TOLERANCE = 0.05
-MESHES = ("sun", "ring")
 # Mesh stiffness estimated from the drawing, chosen by `[<mesh>_mesh_stiffness] source`.
 ESTIMATES = ("geometry", "iso6336")
 # Harmonics of a geometry mesh's Fourier table (as many as a sampled curve keeps).

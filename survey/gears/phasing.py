@@ -67,6 +67,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .names import MESHES
+
 __all__ = [
     "GeometricTiming",
     "contact_path",
@@ -78,7 +80,6 @@ __all__ = [
     "tooth_thickness",
 ]
 
-MESHES = ("sun", "ring")
 # Relative mismatch allowed between radii that must agree (base pitch of the meshing gears,
 # base radius against module and pressure angle): rounding of stated data, not a design.
 _RADIUS_TOLERANCE = 1e-6

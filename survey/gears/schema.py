@@ -51,6 +51,13 @@ class Parameter:
     kind is "float", "int", "bool", "angles" (a list of angles [rad]) or "str".
     plausible: (low, high) SI bounds of a physically plausible value, or None; `check`
     and `rule` include them (a value outside is refused with the parameter named).
+    display: the unit a person reads the value in (`survey parameters`, figures,
+    reports): a gear engineer's unit of the quantity (um of relief, mm of a drawing,
+    deg, rpm, N/um); the store and the physics stay in `unit`.
+    sweepable: whether the parameter may be a survey axis ([grid] or [sample]); a
+    setting of how a method runs (cycles, history, ...) is not.
+    vectorised: the methods that span this axis in one numpy call (no new gear system
+    per value).
     """
 
     name: str
@@ -62,6 +69,13 @@ class Parameter:
     default: object = REQUIRED
     role: str = "model"
     plausible: tuple[float, float] | None = None
+    display: str = ""
+    sweepable: bool = True
+    vectorised: tuple[str, ...] = ()
+
+    @property
+    def display_unit(self) -> str:
+        return self.display or self.unit
 
 
 def _positive(v):
@@ -114,12 +128,35 @@ def _p(
     default=REQUIRED,
     role="model",
     plausible=None,
+    display=None,
+    sweepable=True,
+    vectorised=(),
 ):
+    display = _DISPLAY.get(unit, unit) if display is None else display
     if plausible is not None:
         low, high = plausible
         rule = f"{rule}, within the plausible {low:g} to {high:g}" + (f" {unit}" * (unit != "1"))
         check = _both(check, _within(low, high, (True, True)))
-    return Parameter(name, unit, kind, description, rule, check, default, role, plausible)
+    return Parameter(
+        name, unit, kind, description, rule, check, default, role, plausible, display,
+        sweepable, vectorised,
+    )  # fmt: skip
+
+
+# The unit a gear engineer reads a quantity of each SI unit in (lengths of a drawing in
+# mm, angles in deg, stiffnesses in N/um, moduli in GPa); a parameter may name its own
+# (relief amounts in um, the load per face width in N/mm).
+_DISPLAY = {
+    "m": "mm",
+    "rad": "deg",
+    "N/m": "N/um",
+    "Pa": "GPa",
+    "1/m": "1/in",
+    "rad/s": "rpm",
+}
+_RELIEF = "um"  # relief amounts are micrometres (and so are deflections)
+_PERTURBATION = ("perturbation",)  # relief and damping: one numpy call per gear system
+_SETTING = {"sweepable": False}  # how a method runs, never a survey axis
 
 
 def _both(first, second):
@@ -325,24 +362,26 @@ _LIST = [
     _p(
         "sun_tpm_amount", "m", _FLOAT, "sun tip and root relief amount (linear relief)",
         "in [0, 1e-3] m (relief is micrometres)", _relief_amount, 0.0,
+        display=_RELIEF, vectorised=_PERTURBATION,
     ),
     _p(
         "sun_tpm_start", "rad", _FLOAT,
         "sun roll angle where tip relief starts (root relief mirrors it; default HPSTC)",
         "on the active profile: between the sun tip roll angle minus half the contact length "
         "and the tip",
-        default=math.nan,
+        default=math.nan, vectorised=_PERTURBATION,
     ),
     _p(
         "ring_tpm_amount", "m", _FLOAT, "ring tip and root relief amount (linear relief)",
         "in [0, 1e-3] m (relief is micrometres)", _relief_amount, 0.0,
+        display=_RELIEF, vectorised=_PERTURBATION,
     ),
     _p(
         "ring_tpm_start", "rad", _FLOAT,
         "ring roll angle where tip relief starts (root relief mirrors it; default HPSTC)",
         "on the active profile: between the ring tip roll angle and the tip plus half the "
         "contact length",
-        default=math.nan,
+        default=math.nan, vectorised=_PERTURBATION,
     ),
     # -- load and damping -----------------------------------------------------------------
     _p("torque", "N m", _FLOAT, "input torque on the sun", "> 0 (the meshes need load)",
@@ -350,7 +389,7 @@ _LIST = [
     _p(
         "damping_ratio", "1", _FLOAT, "modal damping ratio zeta", "in (0, 1)",
         _within(0, 1), 0.03,
-        plausible=_DAMPING,
+        plausible=_DAMPING, vectorised=_PERTURBATION,
     ),
     # -- tooth geometry the physics reads ---------------------------------------------------
     _p("sun_teeth", "1", _INT, "number of sun teeth z_s", "an integer >= 5", _at_least(5)),
@@ -448,7 +487,7 @@ _LIST = [
         "stiffness_load", "N/m", _FLOAT,
         "tangential load per face width F_t / b at which the mesh stiffness is estimated "
         "(ISO 6336-1 and geometry sources; default: the sun-planet load T / (N r_s b))",
-        _POS, _positive, DERIVED, "drawing",
+        _POS, _positive, DERIVED, "drawing", display="N/mm",
     ),
     # -- derived, stored with the results ---------------------------------------------------
     _p("centre_distance", "m", _FLOAT, "operating centre distance sun-planet = ring-planet",
@@ -476,36 +515,38 @@ _LIST = [
        "mesh order l of the resonance (l x mesh frequency = natural frequency), driven by "
        "the l-th harmonics of the mesh stiffness and relief excitation",
        "an integer 1 to 5", _within(1, 5, (True, True)), 1, "method"),
-    _p("mesh_frequency", "Hz", _FLOAT, "mesh frequency", _POS, _positive, None, "method"),
+    _p("mesh_frequency", "Hz", _FLOAT, "mesh frequency", _POS, _positive, None, "method",
+       vectorised=("timedomain",)),
     _p("input_speed", "rad/s", _FLOAT,
        "speed of the input member (e.g. '3000 rpm'), instead of mesh_frequency", _POS,
-       _positive, None, "method"),
+       _positive, None, "method", vectorised=("timedomain",)),
     _p("input_member", "1", "str", "member driven at input_speed, carrying the input torque",
-       "one of sun, carrier, ring (not fixed_member)", _member, "sun", "method"),
+       "one of sun, carrier, ring (not fixed_member)", _member, "sun", "method", **_SETTING),
     _p("fixed_member", "1", "str", "member held at rest (sets the kinematics)",
-       "one of sun, carrier, ring (not input_member)", _member, "ring", "method"),
+       "one of sun, carrier, ring (not input_member)", _member, "ring", "method", **_SETTING),
     _p("cycles", "1", _INT, "mesh cycles simulated per speed point (settle + record)",
-       "an integer >= 1", _at_least(1), 150, "method"),
+       "an integer >= 1", _at_least(1), 150, "method", **_SETTING),
     _p("steps_per_cycle", "1", _INT,
        "fixed Runge-Kutta steps per mesh cycle of the time-domain kernel", "an integer >= 16",
-       _at_least(16), 128, "method"),
+       _at_least(16), 128, "method", **_SETTING),
     _p("segment_points", "1", _INT,
        "speed points per checkpointed segment of a sweep (none: about 5 s of one core)",
-       "an integer >= 1", _at_least(1), None, "method"),
+       "an integer >= 1", _at_least(1), None, "method", **_SETTING),
     _p("history", "1", _BOOL,
        "store the waveforms (time domain: the recorded cycles along `time`; static: one "
-       "mesh cycle along `mesh_position`)", "true or false", default=False, role="method"),
+       "mesh cycle along `mesh_position`)", "true or false", default=False, role="method",
+       **_SETTING),
     _p("steady_tolerance", "1", _FLOAT,
        "steady-state early stop of a time-domain point: settle until the per-cycle RMS "
        "changes by less than this fraction of its largest coordinate 3 cycles in a row, "
        "then record record_cycles (cycles: the upper bound; 0: always all cycles)",
-       ">= 0 and < 1", lambda v: 0 <= v < 1, 3e-4, "method"),
+       ">= 0 and < 1", lambda v: 0 <= v < 1, 3e-4, "method", **_SETTING),
     _p("tpm_model", "1", _INT,
        "time-domain relief model: 1 every tooth pair's contact, 2 mesh stiffness with the "
        "relief as the STE difference of the decoupled pairs (Section 2.2)", "1 or 2",
        lambda v: v in (1, 2), 1, "method"),
     _p("record_cycles", "1", _INT, "mesh cycles recorded at the end of each point",
-       "an integer >= 1 and <= cycles", _at_least(1), 30, "method"),
+       "an integer >= 1 and <= cycles", _at_least(1), 30, "method", **_SETTING),
 ]
 # fmt: on
 

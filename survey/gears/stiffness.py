@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .names import MESHES
 from .parameters import GearSystem
 
 __all__ = [
@@ -30,7 +31,6 @@ __all__ = [
 # source gave one, fourier where it has Fourier or sampled data, rectangular where it has
 # single/double-contact stiffnesses, else constant).
 STIFFNESS_MODELS = ("system", "fourier", "rectangular", "constant")
-MESHES = ("sun", "ring")
 
 
 @dataclass(frozen=True)
