@@ -313,7 +313,7 @@ def _report(args) -> int:
 
 
 def _parameters(args) -> int:
-    from .engine.reference import parameter_rows, parameters_markdown
+    from .engine.reference import parameters_listing, parameters_markdown
     from .gears import ParameterError, SystemFileError, system_definition
 
     if args.markdown:
@@ -326,12 +326,7 @@ def _parameters(args) -> int:
         except (SystemFileError, ParameterError) as err:
             print(f"survey: error: --system {args.system!r}: {err}", file=sys.stderr)
             return EXIT_BAD_INPUT
-    rows = parameter_rows(quantities)
-    header = {"name": "name", "unit": "unit", "value": "value" if args.system else "default"}
-    header["rule"] = "rule"
-    widths = {k: max(len(str(r[k])) for r in [header, *rows]) for k in ("name", "unit", "value")}
-    for row in [header, *rows]:
-        print("  ".join(str(row[k]).ljust(widths[k]) for k in widths) + "  " + row["rule"])
+    print(parameters_listing(quantities), end="")
     return EXIT_OK
 
 

@@ -136,7 +136,9 @@ def test_ste_vs_dynamic_reports_each_criterion():
 def test_plot_response_axes_and_markers():
     fig = plot_response(_bowl().isel(sun_tpm_start=0), "sun_tpm_amount", hue="mode")
     ax = fig.axes[0]
-    assert ax.get_xlabel() == "amount [um]" and ax.get_ylabel() == "peak [um]"
+    # short labels in display units: the name in words, never the long_name sentence
+    assert ax.get_xlabel() == "sun tpm amount [um]"
+    assert ax.get_ylabel() == "sun rotation peak [um]"
     lines, markers = ax.lines[0::2], ax.lines[1::2]
     assert len(lines) == 3 and len(ax.get_legend().get_texts()) == 3
     assert lines[0].get_xdata()[-1] == pytest.approx(140.0)  # displayed in um
@@ -146,7 +148,7 @@ def test_plot_response_axes_and_markers():
 def test_plot_map_marks_the_optimum():
     fig = plot_map(_bowl().isel(mode=0), "sun_tpm_amount", "sun_tpm_start")
     ax = fig.axes[0]
-    assert ax.get_xlabel() == "amount [um]" and ax.get_ylabel() == "start [deg]"
+    assert ax.get_xlabel() == "sun tpm amount [um]" and ax.get_ylabel() == "sun tpm start [deg]"
     star = [line for line in ax.lines if line.get_marker() == "*"][0]
     assert star.get_xdata()[0] == pytest.approx(70.0)
     assert star.get_ydata()[0] == pytest.approx(np.rad2deg(0.55), abs=0.1)
@@ -200,8 +202,10 @@ def test_plot_ste_vs_dynamic_twin_axes():
     )
     fig = plot_ste_vs_dynamic(static, dynamic)
     left, right = fig.axes
-    assert left.get_xlabel() == "amount [um]" and right.get_ylabel() == "peak [um]"
-    assert len(left.lines) == 4 and len(right.lines) == 2
+    assert left.get_xlabel() == "sun tpm amount [um]"
+    assert right.get_ylabel() == "sun rotation peak [um]"
+    drawn = [line for line in left.lines if len(line.get_xdata())]  # not the legend's key
+    assert len(drawn) == 4 and len(right.lines) == 2
 
 
 def test_plot_sensitivity_bars():
@@ -221,4 +225,4 @@ def test_plot_sensitivity_bars():
     heights = [p.get_height() for p in ax.patches]
     assert heights == pytest.approx([0.3, 0.4, 0.0, 0.55, 0.44, 0.24])
     assert [t.get_text() for t in ax.get_xticklabels()] == ["x1", "x2", "x3"]
-    assert ax.get_ylabel() == "Sobol index [1]"
+    assert ax.get_ylabel() == "Sobol index" and ax.get_xlabel() == "sampled parameter"

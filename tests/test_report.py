@@ -38,7 +38,7 @@ def test_report_of_a_three_axis_store_shows_every_value_and_flags_edges(tmp_path
     out = report(store)
     summary = (out / "summary.md").read_text()
     ds = xr.open_zarr(store)
-    for value in ("6e+08 N/m", "7e+08 N/m", "0 um", "5 um", "10 um", "15 um", "20 um"):
+    for value in ("600 N/um", "700 N/um", "0 um", "5 um", "10 um", "15 um", "20 um"):
         assert value in summary, value
     # Amount along x, one short axis as lines, the other faceted: one figure per value.
     for variable in ("sun_rotation_peak", "planet_rotation_peak"):

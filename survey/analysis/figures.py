@@ -1,12 +1,13 @@
-"""Figures of survey results (matplotlib), with axes in the units people read:
-um for deflections and relief, deg for angles, Hz for frequencies.
+"""Figures of survey results (matplotlib), with axes in the units people read: the
+display units of the parameter and output schemas (um for deflections and relief, deg
+for angles, Hz for frequencies, rpm for speeds, kN for forces), or the unit the spec
+wrote an axis in. Labels are short ("sun rotation peak [um]"); every figure has a title.
 
 Every function returns the Figure; `save` writes a PNG.
 """
 
 from __future__ import annotations
 
-import math
 import textwrap
 
 import matplotlib
@@ -17,7 +18,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from ..gears.units import scale  # noqa: E402
+from .display import display, display_units, short_label  # noqa: E402
 from .optima import optimum  # noqa: E402
+from .sweeps import sweep_axis  # noqa: E402
 
 __all__ = [
     "display",
@@ -28,26 +32,6 @@ __all__ = [
     "plot_sweep",
     "save",
 ]
-
-# SI unit -> (display unit, factor)
-_DISPLAY = {
-    "m": ("um", 1e6),
-    "rad": ("deg", 180 / math.pi),
-    "Hz": ("Hz", 1.0),
-    "N/m": ("N/m", 1.0),
-    "kg": ("kg", 1.0),
-    "N m": ("N m", 1.0),
-    "s": ("s", 1.0),
-    "1": ("", 1.0),
-}
-
-
-def display(da: xr.DataArray) -> tuple[np.ndarray, str]:
-    """Values scaled to the display unit, and the label "long name [unit]"."""
-    unit, factor = _DISPLAY.get(da.attrs.get("units", "1"), (da.attrs.get("units", ""), 1.0))
-    name = da.attrs.get("long_name") or str(da.name)
-    label = f"{name} [{unit}]" if unit else name
-    return np.asarray(da.values, dtype=float) * factor, label
 
 
 def _short(label: str, width: int = 60) -> str:
@@ -77,28 +61,31 @@ def _title(ax, text: str) -> None:
         ax.set_title(textwrap.fill(text, 70, break_long_words=False), fontsize="medium")
 
 
-def _mark_minimum(ax, xs, ys, color, edge: bool, **style) -> None:
-    """The minimum as a filled marker, or hollow and labelled where it lies on the
-    grid's edge (the true minimum may lie beyond it)."""
+def _mark_minimum(ax, xs, ys, color, edge: bool, **style) -> bool:
+    """The minimum as a filled marker, or hollow where it lies on the grid's edge (the
+    true minimum may lie beyond it); True for a hollow one (`_edge_legend` says so)."""
     i = int(np.nanargmin(ys))
     on_edge = edge and i in (0, len(xs) - 1)
     ax.plot(xs[i], ys[i], color=color, mfc="none" if on_edge else color, **style)
+    return on_edge
+
+
+_EDGE = "minimum on grid edge (hollow)"
+
+
+def _edge_legend(ax, on_edge: bool, **style) -> None:
+    """One legend entry for every hollow minimum of `ax` (a label per marker would
+    overlap its neighbours and run outside the axes)."""
     if on_edge:
-        ax.annotate(
-            "minimum on grid edge",
-            (xs[i], ys[i]),
-            fontsize="x-small",
-            color=color,
-            xytext=(4, 4),
-            textcoords="offset points",
-        )
+        ax.plot([], [], color="gray", mfc="none", ls="none", label=_EDGE, **style)
 
 
 def _hue_label(da: xr.DataArray, value) -> str:
-    unit, factor = _DISPLAY.get(da.attrs.get("units", "1"), ("", 1.0))
-    number = float(value) * factor if np.issubdtype(np.asarray(value).dtype, np.number) else value
-    text = f"{number:g}" if isinstance(number, float) else str(number)
-    return f"{da.name} = {text} {unit}".rstrip()
+    if not np.issubdtype(np.asarray(value).dtype, np.number):
+        return f"{da.name} = {value}"
+    units, shown = display_units(da)
+    text = f"{float(value) * scale(units, shown):g}"
+    return f"{da.name} = {text} {'' if shown == '1' else shown}".rstrip()
 
 
 def plot_response(
@@ -107,6 +94,7 @@ def plot_response(
     """Response against one axis, one line per value of `hue`; minima marked."""
     fig, ax = _axes(ax)
     lines = [da] if hue is None else [da.sel({hue: v}) for v in da[hue].values]
+    edge = False
     for line in lines:
         line = line.compute().squeeze()
         xs, xlabel = display(line[x])
@@ -114,10 +102,11 @@ def plot_response(
         label = None if hue is None else _hue_label(da[hue], line[hue].values)
         (artist,) = ax.plot(xs, ys, label=label)
         if mark_minimum and np.isfinite(ys).any():
-            _mark_minimum(ax, xs, ys, artist.get_color(), True, marker="o", ms=5)
+            edge |= _mark_minimum(ax, xs, ys, artist.get_color(), True, marker="o", ms=5)
     ax.set_ylabel(_short(ylabel))
-    if hue is not None:
-        ax.legend(fontsize="small")
+    _edge_legend(ax, edge, marker="o", ms=5)
+    if hue is not None or edge:
+        ax.legend(fontsize="small", loc="best")
     ax.set_xlabel(_short(xlabel, 70))
     ax.grid(alpha=0.3)
     _title(ax, f"{_name(da)} against {x.replace('_', ' ')}")
@@ -141,7 +130,7 @@ def plot_map(da: xr.DataArray, x: str, y: str, ax=None, levels: int = 20):
     )
     label = "minimum (on grid edge)" if on_edge else "minimum"
     ax.plot(bx, by, marker="*", color="red", ms=14, ls="none", label=label)
-    ax.legend(fontsize="small", loc="upper right")
+    ax.legend(fontsize="small", loc="best")
     ax.set_xlabel(_short(xlabel, 70))
     ax.set_ylabel(_short(ylabel))
     _title(ax, f"{_name(da)} over {x.replace('_', ' ')} and {y.replace('_', ' ')}")
@@ -152,10 +141,11 @@ def plot_sweep(
     ds: xr.Dataset, variable: str = "sun_rotation_rms", hue: str | None = None, ax=None
 ):
     """Time-domain sweep (markers) and the perturbation solution along the same sweep
-    (dashed), against mesh frequency."""
+    (dashed), against the sweep's axis: mesh frequency, or input speed in the unit
+    the spec wrote it in."""
     fig, ax = _axes(ax)
-    x = "mesh_frequency"
     da = ds[variable]
+    x = sweep_axis(da) or "mesh_frequency"
     prediction = ds.get(f"perturbation_{variable}")
     keys = [None] if hue is None else list(da[hue].values)
     for key in keys:
@@ -182,7 +172,7 @@ def plot_sweep(
     ax.set_ylabel(_short(ylabel))
     ax.legend(fontsize="small")
     ax.grid(alpha=0.3)
-    _title(ax, f"{_name(da)} in a sweep of mesh frequency")
+    _title(ax, f"{_name(da)} in a sweep of {x.replace('_', ' ')}")
     return fig
 
 
@@ -191,19 +181,22 @@ def plot_ste_vs_dynamic(static: xr.Dataset, dynamic: xr.DataArray, axis: str = "
     axis) against the same relief axis, each minimum marked."""
     fig, left = _axes(None)
     right = left.twinx()
+    edge = False
     for name, style in (("ste_rms", "-"), ("sun_static_rms", "-.")):
         da = static[name].compute()
         xs, xlabel = display(da[axis])
         ys, _ = display(da)
         (artist,) = left.plot(xs, ys, style, color="tab:blue", label=name.replace("_", " "))
-        _mark_minimum(left, xs, ys, artist.get_color(), True, marker="o")
+        edge |= _mark_minimum(left, xs, ys, artist.get_color(), True, marker="o")
+    static_unit = display_units(static["ste_rms"])[1]
     da = dynamic.compute()
     xs, _ = display(da[axis])
     ys, dlabel = display(da)
     right.plot(xs, ys, "--", color="tab:red", label=str(da.name).replace("_", " "))
-    _mark_minimum(right, xs, ys, "tab:red", True, marker="o")
+    edge |= _mark_minimum(right, xs, ys, "tab:red", True, marker="o")
+    _edge_legend(left, edge, marker="o")
     left.set_xlabel(_short(xlabel, 70))
-    left.set_ylabel("static: RMS [um]", color="tab:blue")
+    left.set_ylabel(short_label("static RMS", static_unit), color="tab:blue")
     right.set_ylabel(_short(dlabel, 45), color="tab:red")
     handles = left.get_legend_handles_labels()
     more = right.get_legend_handles_labels()
@@ -217,24 +210,25 @@ def plot_sensitivity(indices: xr.Dataset, ax=None):
     """Bars of Sobol S1 and ST (with confidence) or Morris mu* and sigma per parameter."""
     fig, ax = _axes(ax)
     pairs = ("S1", "ST") if "S1" in indices else ("mu_star", "sigma")
+    # Morris indices have the variable's unit: shown in its display unit (Sobol's are 1)
+    variable, units = indices.attrs.get("variable", ""), indices.attrs.get("units", "1")
+    unit = display_units(xr.DataArray(0.0, name=variable, attrs={"units": units}))[1]
+    factor = 1.0 if pairs[0] == "S1" else scale(units, unit)
     names = [str(p) for p in indices.parameter.values]
     x = np.arange(len(names))
     for k, key in enumerate(pairs):
         conf = indices.get(f"{key}_conf")
         ax.bar(
             x + (k - 0.5) * 0.38,
-            indices[key].values,
+            indices[key].values * factor,
             0.38,
             label=key,
-            yerr=None if conf is None else conf.values,
+            yerr=None if conf is None else conf.values * factor,
             capsize=3,
         )
     ax.set_xticks(x, names, rotation=20, ha="right")
-    ax.set_ylabel(
-        "Sobol index [1]"
-        if pairs[0] == "S1"
-        else f"Morris indices [{indices.attrs.get('units', '')}]"
-    )
+    ax.set_xlabel("sampled parameter")
+    ax.set_ylabel("Sobol index" if pairs[0] == "S1" else short_label("Morris index", unit))
     ax.set_title(
         f"{indices.attrs.get('method', '')}: {indices.attrs.get('variable', '')}",
         fontsize="medium",

@@ -20,7 +20,8 @@ from ..engine.storeread import check_metadata, reading, require_attrs
 from ..engine.verify import DamagedStore, refuse_damaged
 from ..gears.mesh_orders import NOT_EXCITED
 from ..gears.schema import PARAMETERS
-from .figures import _DISPLAY, plot_map, plot_response, plot_sensitivity, plot_sweep, save
+from .display import format_value, with_written_units
+from .figures import plot_map, plot_response, plot_sensitivity, plot_sweep, save
 from .optima import optimum
 from .sensitivity import global_sensitivity
 from .sweeps import contact_loss_bands, of_interest, sweep_axis, sweep_peaks
@@ -91,18 +92,16 @@ def output_variables(ds: xr.Dataset) -> list[str]:
     ]
 
 
-def _fmt(value, units) -> str:
-    unit, factor = _DISPLAY.get(units, (units, 1.0))
-    if value is None or not np.isfinite(value):
-        return "NaN"
-    return f"{value * factor:.4g} {unit}".rstrip()
+def _fmt(value, units, name="") -> str:
+    """An SI value as text in the display unit of variable `name`."""
+    return format_value(value, units, name)
 
 
 def _cell(value, units) -> str:
     """A coordinate value for a table: numbers in display units, names as they are."""
     if not np.issubdtype(value.dtype, np.number):
         return str(value.values)
-    return _fmt(float(value), units)
+    return _fmt(float(value), units, str(value.name))
 
 
 def _first(da, keep):
@@ -140,7 +139,7 @@ def _value_text(coord) -> str:
     value = coord.values
     if not np.issubdtype(value.dtype, np.number):
         return f"{coord.name} {value}" if coord.name == "system" else f"{coord.name} = {value}"
-    return f"{coord.name} = {_fmt(float(value), coord.attrs.get('units', '1'))}"
+    return f"{coord.name} = {_fmt(float(value), coord.attrs.get('units', '1'), coord.name)}"
 
 
 def _spec_parameter(ds, name):
@@ -174,9 +173,10 @@ def _title(ds, part, plotted) -> str:
             bounds = json.loads(ds.attrs.get("sampling", "{}")).get("bounds", {}).get(name)
             low, high = bounds or (float(value.min()), float(value.max()))
             unit = value.attrs.get("units", "1")
-            parts.append(f"{name} sampled from {_fmt(low, unit)} to {_fmt(high, unit)}")
+            low, high = _fmt(low, unit, name), _fmt(high, unit, name)
+            parts.append(f"{name} sampled from {low} to {high}")
             continue
-        parts.append(f"{name} = {_fmt(float(value), value.attrs.get('units', '1'))}")
+        parts.append(f"{name} = {_fmt(float(value), value.attrs.get('units', '1'), name)}")
     method = ds.attrs.get("method")
     if method == "perturbation" and "mode" not in fixed and "mode" not in plotted:
         parts.append(f"mode = {_spec_parameter(ds, 'mode')}")
@@ -198,11 +198,12 @@ def _draw(ds, variable, out: Path) -> list[tuple[str, str, str]]:
     map_axes = None
     if SAMPLE in da.dims:
         keep, what = [SAMPLE], f"global sensitivity of {variable}"
-    elif method == "timedomain" and "mesh_frequency" in da.dims:
-        others = [d for d in da.dims if d != "mesh_frequency"]
+    elif method == "timedomain" and sweep_axis(da) is not None:
+        axis = sweep_axis(da)
+        others = [d for d in da.dims if d != axis]
         hue = next((d for d in others if da.sizes[d] <= _MAX_LINES), None)
-        keep = ["mesh_frequency"] + ([hue] if hue else [])
-        what = f"{variable} against mesh frequency" + (
+        keep = [axis] + ([hue] if hue else [])
+        what = f"{variable} against {axis.replace('_', ' ')}" + (
             " (time domain and perturbation)" if f"perturbation_{variable}" in ds else ""
         )
     else:
@@ -224,7 +225,7 @@ def _draw(ds, variable, out: Path) -> list[tuple[str, str, str]]:
         if SAMPLE in da.dims:
             indices = global_sensitivity(ds.isel(selection), variable)
             fig, name = plot_sensitivity(indices), f"{variable}_sensitivity{suffix}.png"
-        elif keep[0] == "mesh_frequency":
+        elif method == "timedomain" and keep[0] == sweep_axis(da):
             twin = f"perturbation_{variable}"
             subset = ds[[variable, twin]] if twin in ds else ds[[variable]]
             fig = plot_sweep(subset.isel(selection), variable, keep[1] if len(keep) > 1 else None)
@@ -275,9 +276,10 @@ def _axes_section(ds) -> list[str]:
         if np.issubdtype(values.dtype, np.number) and values.size > 12:
             steps = np.diff(values.astype(float))
             if np.allclose(steps, steps[0], rtol=1e-9, atol=0):
+                ends = (*values[[0, -1]], steps[0])
+                first, last, step = (_fmt(float(v), units, d) for v in ends)
                 lines.append(
-                    f"- `{d}`: {values.size} values from {_fmt(float(values[0]), units)} to "
-                    f"{_fmt(float(values[-1]), units)} in steps of {_fmt(float(steps[0]), units)}"
+                    f"- `{d}`: {values.size} values from {first} to {last} in steps of {step}"
                 )
                 continue
         shown = ", ".join(_cell(ds[d][i], units) for i in range(values.size))
@@ -377,14 +379,14 @@ def _table(ds, variable, best, axes, out: Path) -> list[str]:
         if here is not None and bool(here.all()):
             silent += 1  # a number at round-off: no optimum, no reduction
             cells += ["not excited"] * len(axes)
-            cells += [_fmt(float(row["value"]), units), "-", "not excited"]
+            cells += [_fmt(float(row["value"]), units, variable), "-", "not excited"]
             rows.append(cells)
             continue
         for a in axes:
             value = float(row[f"optimal_{a}"])
             flag = a in ds.dims and _edge(ds, a, value)
             edges += flag
-            text = _fmt(value, ds[a].attrs.get("units", "1") if a in ds else "m")
+            text = _fmt(value, ds[a].attrs.get("units", "1") if a in ds else "m", a)
             cells.append(text + (" (grid edge)" if flag else ""))
         value = float(row["value"])
         ref = None
@@ -393,7 +395,8 @@ def _table(ds, variable, best, axes, out: Path) -> list[str]:
             located = {a: float(row[f"optimal_{a}"]) for a in axes if a in reference.dims}
             if np.isfinite(list(located.values())).all():  # NaN: every point failed
                 ref = float(reference.sel({**at, **located}))
-        cells += [_fmt(value, units), _fmt(ref, units) if ref is not None else "n/a"]
+        cells += [_fmt(value, units, variable)]
+        cells.append(_fmt(ref, units, variable) if ref is not None else "n/a")
         cells.append(_reduction(value, ref, _increment(variable)))
         rows.append(cells)
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -513,8 +516,8 @@ def _sweep_table(ds, variable, out: Path) -> list[str]:
         cells = [_cell(row[d], ds[d].attrs.get("units", "1")) for d in rest]
         end = bool(row["at_end"])
         ends += end
-        cells.append(_fmt(float(row["peak"]), units) + (" (sweep end)" if end else ""))
-        cells += [_fmt(float(row[a]), ds[a].attrs.get("units", "1")) for a in speeds]
+        cells.append(_fmt(float(row["peak"]), units, variable) + (" (sweep end)" if end else ""))
+        cells += [_fmt(float(row[a]), ds[a].attrs.get("units", "1"), a) for a in speeds]
         if bands is not None:
             cells.append(str(bands.sel({d: row[d].values for d in bands.dims}).values))
         ref, baseline = None, False
@@ -522,7 +525,7 @@ def _sweep_table(ds, variable, out: Path) -> list[str]:
             at = {d: row[d].values for d in reference.dims}
             ref = float(reference.sel(at))
             baseline = all(float(row[a]) == 0.0 for a in RELIEF_AXES[:2] if a in rest)
-        cells.append(_fmt(ref, units) if ref is not None else "n/a")
+        cells.append(_fmt(ref, units, variable) if ref is not None else "n/a")
         # the unmodified case itself: nothing to compare with, not "0.0 %"
         cells.append(
             "-" if baseline else _reduction(float(row["peak"]), ref, _increment(variable))
@@ -594,7 +597,7 @@ def report(store, out=None, partial: bool = False) -> Path:
 
 
 def _write_report(ds: xr.Dataset, out: Path) -> Path:
-    figures = _figures(ds, out)
+    figures = _figures(with_written_units(ds), out)  # axes in the spec's own units
     status = ds["block_status"].values
     failed_points = int(ds["block_failed_points"].values.sum())
     runs = json.loads(ds.attrs.get("runs", "[]"))

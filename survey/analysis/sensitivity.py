@@ -9,6 +9,7 @@ import numpy as np
 import xarray as xr
 
 from ..engine.sampling import SAMPLE, analyse
+from .display import si_value
 
 __all__ = ["elasticities", "global_sensitivity"]
 
@@ -19,8 +20,9 @@ def elasticities(da: xr.DataArray, at: dict, axes=None) -> xr.Dataset:
     Parameters
     ----------
     da : a survey variable
-    at : {axis: value} of the point (SI); axes not given must have length 1 or
-        be in `axes`' complement only through `at`
+    at : {axis: value} of the point: a number (SI) or a string with a unit ("50 um",
+        "3000 rpm"); axes not given must have length 1 or be in `axes`' complement
+        only through `at`. InputError for a unit of the wrong kind, naming the axis.
     axes : axes to differentiate along (default: every numeric axis of length >= 3)
 
     Returns
@@ -30,6 +32,8 @@ def elasticities(da: xr.DataArray, at: dict, axes=None) -> xr.Dataset:
     edge), exact for a power law; with non-positive values, the linear
     difference (dy/dx) x / y.
     """
+    at = {k: si_value(k, v, da[k].attrs.get("units") if k in da.coords else None)
+          for k, v in at.items()}  # fmt: skip
     if axes is None:
         axes = [d for d in da.dims if da.sizes[d] >= 3 and np.issubdtype(da[d].dtype, np.number)]
     point = da.sel({k: v for k, v in at.items() if k in da.dims}, method="nearest")
@@ -78,5 +82,9 @@ def global_sensitivity(ds: xr.Dataset, variable: str, seed: int = 0) -> xr.Datas
     return xr.Dataset(
         {k: ("parameter", v) for k, v in indices.items()},
         coords={"parameter": names},
-        attrs={"variable": variable, "method": settings["method"]},
+        attrs={
+            "variable": variable,
+            "method": settings["method"],
+            "units": da.attrs.get("units", "1"),
+        },
     )

@@ -6,8 +6,9 @@ from __future__ import annotations
 import math
 
 from ..gears.schema import DERIVED, PARAMETERS, REQUIRED, Parameter
+from ..gears.units import scale
 
-__all__ = ["ROLE_TITLES", "parameter_rows", "parameters_markdown"]
+__all__ = ["ROLE_TITLES", "parameter_rows", "parameters_listing", "parameters_markdown"]
 
 ROLE_TITLES = {
     "model": "Gear system (model)",
@@ -17,7 +18,8 @@ ROLE_TITLES = {
 }
 
 
-def _shown(p: Parameter, value) -> str:
+def _shown(p: Parameter, value, factor: float = 1.0) -> str:
+    """`value` as text, numbers times `factor` (SI to the display unit)."""
     if value is None:
         return "none"
     if value in (DERIVED, REQUIRED):
@@ -25,34 +27,55 @@ def _shown(p: Parameter, value) -> str:
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, tuple | list):
-        return "[" + ", ".join(f"{v:.6g}" for v in value) + "]"
+        return "[" + ", ".join(f"{v * factor:.6g}" for v in value) + "]"
     if isinstance(value, float) and math.isnan(value):
         return "HPSTC" if p.name.endswith("_tpm_start") else "not known (not needed)"
     if isinstance(value, float):
-        return f"{value:.6g}"
+        return f"{value * factor:.6g}"
     return str(value)
 
 
-def parameter_rows(quantities: dict | None = None) -> list[dict]:
+def parameter_rows(quantities: dict | None = None, display: bool = False) -> list[dict]:
     """One row per parameter: name, role, unit, value (resolved) or default, rule,
-    description."""
+    description; with `display`, the unit and value in the schema's display unit (the
+    rule stays in SI, as the schema states it)."""
     rows = []
     for name, p in PARAMETERS.items():
         if quantities is not None and p.role != "method":
             value = quantities.get(name, math.nan if p.kind == "float" else None)
         else:
             value = p.default
+        unit = p.display_unit if display else p.unit
         rows.append(
             {
                 "name": name,
                 "role": p.role,
-                "unit": p.unit,
-                "value": _shown(p, value),
+                "unit": unit,
+                "value": _shown(p, value, scale(p.unit, unit) if p.kind in _NUMBERS else 1.0),
                 "rule": p.rule,
                 "description": p.description,
             }
         )
     return rows
+
+
+_NUMBERS = ("float", "angles")  # kinds with a unit to convert (an int is a count)
+
+
+def parameters_listing(quantities: dict | None = None) -> str:
+    """`survey parameters`: every parameter's name, display unit, value (the system's,
+    given `quantities`) or default in that unit, and rule, one line each."""
+    rows = parameter_rows(quantities, display=True)
+    header = {
+        "name": "name",
+        "unit": "unit",
+        "value": "default" if quantities is None else "value",
+    }
+    header["rule"] = "rule (SI)"
+    widths = {k: max(len(str(r[k])) for r in [header, *rows]) for k in ("name", "unit", "value")}
+    lines = ["  ".join(str(row[k]).ljust(widths[k]) for k in widths) + "  " + row["rule"]
+             for row in [header, *rows]]  # fmt: skip
+    return "\n".join(lines) + "\n"
 
 
 def parameters_markdown() -> str:

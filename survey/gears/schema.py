@@ -37,6 +37,7 @@ __all__ = [
     "UNIT_SLIPS",
     "Parameter",
     "did_you_mean",
+    "display_unit_of",
     "parameters_with_role",
 ]
 
@@ -557,6 +558,11 @@ def did_you_mean(name: str, choices) -> str:
     """' (did you mean 'x'?)' for a near-miss name among `choices`, else ''."""
     close = difflib.get_close_matches(name, sorted(choices), n=1, cutoff=0.75)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def display_unit_of(unit: str) -> str:
+    """The display unit of a quantity in SI `unit` that declares none of its own."""
+    return _DISPLAY.get(unit, unit)
 
 
 def parameters_with_role(*roles: str) -> dict[str, Parameter]:

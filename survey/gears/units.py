@@ -22,7 +22,7 @@ import functools
 import re
 from decimal import Decimal
 
-__all__ = ["exact", "to_si"]
+__all__ = ["exact", "scale", "to_si"]
 
 _SPELLINGS = {"μ": "u", "µ": "u", "·": "*", "⋅": "*", "°": " deg"}
 _SHOP_FLOOR = (
@@ -150,3 +150,17 @@ def _expected(unit: str, value: str, why: str) -> str:
         return f"a plain number (no unit), not {value!r} ({why})"
     kind, example = _KINDS.get(unit, ("a quantity", f"1 {unit}"))
     return f"{kind}: a quantity in {unit!r} (e.g. '{example}'), not {value!r} ({why})"
+
+
+@functools.cache
+def scale(unit: str, target: str) -> float:
+    """The factor that turns a value in `unit` into `target` ("m" -> "um": 1e6,
+    "rad/s" -> "rpm", "N" -> "kN"), from pint; a rate between an angle and none counts
+    revolutions as `to_si` does. ValueError when the two are not one kind of quantity."""
+    ureg = _registry()
+    units = [ureg.Unit("dimensionless" if u == "1" else u) for u in (unit, target)]
+    size = _size(ureg, *units)
+    if size is None:
+        raise ValueError(f"unit {unit!r} cannot be shown in {target!r}: another quantity")
+    return float(size)
+

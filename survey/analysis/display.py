@@ -1,0 +1,130 @@
+"""What a person reads: store values (SI) in the display unit the parameter and output
+schemas declare, short axis labels, and parameter values given as unit strings.
+
+The unit of a variable is, in order: the unit the spec wrote for that axis (a spec
+that sweeps "3000 rpm" is plotted in rpm), the display unit of the parameter or the
+output in its schema, and the variable's own SI unit. pint gives the factors
+(`survey.gears.units.scale`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+
+import numpy as np
+import xarray as xr
+
+from ..engine.outputs import output_display_unit
+from ..errors import InputError
+from ..gears.schema import PARAMETERS, display_unit_of
+from ..gears.units import scale, to_si
+
+__all__ = [
+    "WRITTEN",
+    "display",
+    "display_units",
+    "display_value",
+    "format_value",
+    "short_label",
+    "si_value",
+    "unit_of",
+    "with_written_units",
+    "written_units",
+]
+
+WRITTEN = "display_units"  # attr of a coordinate: the unit its spec wrote it in
+
+
+def unit_of(name: str, units: str | None = None) -> str:
+    """The display unit of variable `name` stored in SI `units` (the schema's; an
+    `optimal_<parameter>` is shown as the parameter)."""
+    units = units or "1"
+    for key in (name, name.removeprefix("optimal_")):
+        p = PARAMETERS.get(key)
+        if p is not None and p.unit == units:
+            return p.display_unit
+    declared = output_display_unit(name)
+    if declared is not None and declared[0] == units:
+        return declared[1]
+    return display_unit_of(units)
+
+
+def display_units(da: xr.DataArray) -> tuple[str, str]:
+    """(SI unit, display unit) of `da`: its spec's written unit first."""
+    units = da.attrs.get("units", "1")
+    return units, da.attrs.get(WRITTEN) or unit_of(str(da.name), units)
+
+
+def display(da: xr.DataArray) -> tuple[np.ndarray, str]:
+    """Values of `da` in its display unit, and the short label "name [unit]"."""
+    units, shown = display_units(da)
+    values = np.asarray(da.values, dtype=float) * scale(units, shown)
+    return values, short_label(str(da.name), shown)
+
+
+def display_value(value: float, units: str, name: str = "") -> tuple[float, str]:
+    """(value in the display unit of `name`, that unit) of an SI `value`."""
+    shown = unit_of(name, units)
+    return float(value) * scale(units, shown), shown
+
+
+def format_value(value, units: str, name: str = "", digits: int = 4) -> str:
+    """`value` (SI) as text in the display unit of `name`, e.g. "15 um"; "NaN"."""
+    if value is None or not np.isfinite(value):
+        return "NaN"
+    shown, unit = display_value(value, units, name)
+    return f"{shown:.{digits}g} {'' if unit == '1' else unit}".rstrip()
+
+
+def short_label(name: str, unit: str) -> str:
+    """ "name [unit]" with the name in words (no unit for a plain number)."""
+    words = name.replace("_", " ")
+    return words if unit in ("1", "") else f"{words} [{unit}]"
+
+
+def si_value(key: str, value, units: str | None = None) -> float:
+    """A parameter value of an analysis call in SI: a number as it is (SI), a string
+    with a unit ("50 um", "3000 rpm") converted. InputError names the key, the value
+    and the unit expected."""
+    if not isinstance(value, str):
+        return value
+    units = units or (PARAMETERS[key].unit if key in PARAMETERS else "1")
+    try:
+        return to_si(value, units)[0]
+    except ValueError as err:
+        raise InputError(f"{key!r} = {value!r} is invalid: expected {err}") from None
+
+
+def written_units(ds: xr.Dataset) -> dict[str, str]:
+    """The unit the spec of store `ds` wrote each of its axes and parameters in
+    (name -> unit, e.g. {"input_speed": "rpm"}), from its `spec_text`."""
+    try:
+        raw = tomllib.loads(ds.attrs.get("spec_text", ""))
+    except tomllib.TOMLDecodeError:
+        return {}
+    out = {}
+    for table in ("parameters", "grid"):
+        for name, value in raw.get(table, {}).items():
+            if name not in PARAMETERS:
+                continue
+            entries = list(value.values()) if isinstance(value, dict) else value
+            entries = entries if isinstance(entries, list) else [entries]
+            text = next((v for v in entries if isinstance(v, str)), None)
+            if text is None:
+                continue
+            try:
+                unit = to_si(text, PARAMETERS[name].unit)[1][0]
+                scale(PARAMETERS[name].unit, unit)
+            except ValueError:
+                continue
+            out[name] = unit
+    return out
+
+
+def with_written_units(ds: xr.Dataset) -> xr.Dataset:
+    """`ds` with each coordinate the spec wrote in a unit marked with that unit (the
+    WRITTEN attr), so that figures speak the spec's units."""
+    units = {k: v for k, v in written_units(ds).items() if k in ds.coords}
+    if not units:
+        return ds
+    return ds.assign_coords({k: ds[k].assign_attrs({WRITTEN: v}) for k, v in units.items()})
