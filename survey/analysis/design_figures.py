@@ -9,11 +9,17 @@ from pathlib import Path
 
 import numpy as np
 
+from ..gears.schema import PARAMETERS
+from ..gears.units import scale
 from .figures import plt, save
 
 __all__ = ["figures"]
 
-UM, DEG = 1e-6, np.pi / 180
+# Display units of the schema: relief amounts and the responses (deflections, the output
+# schema's um as well) in _UM, relief starts in _DEG; a value / UM is in _UM.
+_UM = PARAMETERS["sun_tpm_amount"].display_unit
+_DEG = PARAMETERS["sun_tpm_start"].display_unit
+UM, DEG = 1 / scale("m", _UM), 1 / scale("rad", _DEG)
 
 
 _TITLE_WIDTH = 72  # characters a line of a medium title holds on a 7 in wide figure
@@ -37,7 +43,7 @@ def _by_start(result, ax) -> None:
     """One relieved gear: the worst case and minimax amount along its starts; both: a
     map of the worst case over sun start x ring start."""
     r = result.robust
-    ylabel = f"worst {result.problem.table.objective} [um]"
+    ylabel = f"worst {result.problem.table.objective} [{_UM}]"
     if len(r.meshes) == 2:
         sun, ring = r.starts["sun"] / DEG, r.starts["ring"] / DEG
         mesh = ax.pcolormesh(ring, sun, r.worst_by_start / UM, shading="nearest", cmap="viridis")
@@ -49,8 +55,8 @@ def _by_start(result, ax) -> None:
             rr, ss = np.meshgrid(ring, sun)
             ax.plot(rr[worse], ss[worse], "x", color="C3", ms=3,
                     label="worse than unmodified")  # fmt: skip
-        ax.set_xlabel("ring relief start roll angle [deg]")
-        ax.set_ylabel("sun relief start roll angle [deg]")
+        ax.set_xlabel(f"ring relief start roll angle [{_DEG}]")
+        ax.set_ylabel(f"sun relief start roll angle [{_DEG}]")
         ax.legend(fontsize="small")
         return
     (m,) = r.meshes
@@ -76,11 +82,11 @@ def _by_start(result, ax) -> None:
             mfc="none",
             label="best of equivalent grid",
         )
-    ax.set_xlabel(f"{m} relief start roll angle [deg]")
+    ax.set_xlabel(f"{m} relief start roll angle [{_DEG}]")
     ax.set_ylabel(ylabel)
     twin = ax.twinx()
     twin.plot(r.starts[m] / DEG, r.amounts[m] / UM, color="C1", lw=0.8)
-    twin.set_ylabel(f"minimax {m} relief amount [um]", color="C1")
+    twin.set_ylabel(f"minimax {m} relief amount [{_UM}]", color="C1")
     ax.legend(fontsize="small")
 
 
@@ -91,7 +97,7 @@ def _by_amount(result, ax) -> None:
     for i, m in enumerate(r.meshes):
         other = " (other amount at its best)" if len(r.meshes) == 2 else ""
         ax.plot(r.curve_amounts[m] / UM, r.curve_worst[m] / UM, color=f"C{i}",
-                label=f"{m} amount, start {r.start[m] / DEG:.3f} deg{other}")  # fmt: skip
+                label=f"{m} amount, start {r.start[m] / DEG:.3f} {_DEG}{other}")  # fmt: skip
         ax.axvspan(*(np.array(r.amount_band[m]) / UM), color=f"C{i}", alpha=0.15)
         ax.plot(r.amount[m] / UM, r.worst / UM, "o", color=f"C{i}")
     ax.axhline(r.unmodified_worst / UM, color="k", ls="--", label="unmodified")
@@ -106,8 +112,8 @@ def _by_amount(result, ax) -> None:
         if rec[f"{m}_tpm_amount"] != r.amount[m]:
             ax.axvline(rec[f"{m}_tpm_amount"] / UM, color=f"C{i}", ls=":",
                        label=f"recommended {m} amount (time-domain refined)")  # fmt: skip
-    ax.set_xlabel(f"{' or '.join(r.meshes)} relief amount [um] (shaded: band)")
-    ax.set_ylabel(f"worst {result.problem.table.objective} [um]")
+    ax.set_xlabel(f"{' or '.join(r.meshes)} relief amount [{_UM}] (shaded: band)")
+    ax.set_ylabel(f"worst {result.problem.table.objective} [{_UM}]")
     ax.legend(fontsize="small")
 
 
@@ -130,7 +136,7 @@ def _check(result, mode, order, ax) -> None:
                                                            mesh_order=order).max())  # fmt: skip
         ax.axhline(predicted / UM, color=f"C{i}", ls=":", lw=0.8)
     ax.set_xlabel("mesh frequency [Hz] (downward sweep)")
-    ax.set_ylabel(f"sun rotation, mesh order {order} [um]")
+    ax.set_ylabel(f"sun rotation, mesh order {order} [{_UM}]")
     ax.legend(fontsize="x-small", title="worst variant; dotted: perturbation peak")
 
 

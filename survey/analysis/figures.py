@@ -66,7 +66,7 @@ def _mark_minimum(ax, xs, ys, color, edge: bool, **style) -> bool:
     true minimum may lie beyond it); True for a hollow one (`_edge_legend` says so)."""
     i = int(np.nanargmin(ys))
     on_edge = edge and i in (0, len(xs) - 1)
-    ax.plot(xs[i], ys[i], color=color, mfc="none" if on_edge else color, **style)
+    ax.plot(xs[i], ys[i], color=color, mfc="none" if on_edge else color, clip_on=False, **style)
     return on_edge
 
 
@@ -129,7 +129,8 @@ def plot_map(da: xr.DataArray, x: str, y: str, ax=None, levels: int = 20):
         float(best[f"optimal_{a}"]) in (float(da[a][0]), float(da[a][-1])) for a in (x, y)
     )
     label = "minimum (on grid edge)" if on_edge else "minimum"
-    ax.plot(bx, by, marker="*", color="red", ms=14, ls="none", label=label)
+    # unclipped: a minimum in a corner of the grid stays whole
+    ax.plot(bx, by, marker="*", color="red", ms=14, ls="none", label=label, clip_on=False)
     ax.legend(fontsize="small", loc="best")
     ax.set_xlabel(_short(xlabel, 70))
     ax.set_ylabel(_short(ylabel))

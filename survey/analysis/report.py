@@ -19,6 +19,7 @@ from ..engine.store import FINISHED
 from ..engine.storeread import check_metadata, reading, require_attrs
 from ..engine.verify import DamagedStore, refuse_damaged
 from ..gears.mesh_orders import NOT_EXCITED
+from ..gears.names import RELIEF_AMOUNTS, RELIEF_STARTS
 from ..gears.schema import PARAMETERS
 from .display import format_value, with_written_units
 from .figures import plot_map, plot_response, plot_sensitivity, plot_sweep, save
@@ -35,7 +36,7 @@ __all__ = [
     "report",
 ]
 
-RELIEF_AXES = ("sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start", "ring_tpm_start")
+RELIEF_AXES = (*RELIEF_AMOUNTS, *RELIEF_STARTS)  # the amounts first
 # properties of the resonance, not responses to minimise or draw
 _PROPERTIES = ("natural_frequency", "resonant_mesh_frequency", "phasing_cancelled", "excited")
 _MAX_LINES = 8
@@ -322,7 +323,7 @@ def _unmodified(ds, variable, da=None):
     if name.startswith("optimal_") and f"unmodified_{name[8:]}" in ds:
         return ds[f"unmodified_{name[8:]}"]
     da = ds[variable] if da is None else da
-    amounts = [a for a in ("sun_tpm_amount", "ring_tpm_amount") if a in da.dims]
+    amounts = [a for a in RELIEF_AMOUNTS if a in da.dims]
     if not amounts or any(float(ds[a].min()) != 0.0 for a in amounts):
         return None
     ref = da.sel(dict.fromkeys(amounts, 0.0))
@@ -342,7 +343,7 @@ def _not_excited(ds, variable):
         found.append(cancelled.isel({a: 0 for a in RELIEF_AXES if a in cancelled.dims}))
     if "excited" in ds and str(variable).startswith("optimal_"):
         found.append(ds["excited"] == 0)
-    amounts = [a for a in ("sun_tpm_amount", "ring_tpm_amount") if a in da.dims]
+    amounts = [a for a in RELIEF_AMOUNTS if a in da.dims]
     reference = _unmodified(ds, variable)
     if amounts and reference is not None:
         ends = da.isel({a: [0, -1] for a in amounts})

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .stiffness import MESHES, mesh_stiffness, mesh_timing, planet_delays
+from .names import MESHES
+from .stiffness import mesh_stiffness, mesh_timing, planet_delays
 from .timedomain import TimeDomainModel
 from .tpm import relief_profile
 

@@ -27,14 +27,14 @@ import itertools
 
 import numpy as np
 
+from .names import MESHES, RELIEF_AMOUNTS, RELIEF_PARAMETERS
 from .perturbation import PerturbationSolution
-from .stiffness import MESHES
 
 __all__ = ["OPTIMISABLE", "RELIEF_FLOOR", "optimal_amounts"]
 
-OPTIMISABLE = ("sun_tpm_amount", "ring_tpm_amount")
+OPTIMISABLE = RELIEF_AMOUNTS
 RELIEF_FLOOR = 1e-7  # smallest amount of a relieved mesh [m]
-_RELIEF = ("sun_tpm_amount", "sun_tpm_start", "ring_tpm_amount", "ring_tpm_start")
+_RELIEF = RELIEF_PARAMETERS
 
 
 def _clipped(z, s, lo, hi):
