@@ -87,17 +87,19 @@ def parameters_markdown() -> str:
         "`survey parameters --markdown`; a test keeps it current. Every name works in a",
         "spec's `[parameters]` or `[grid]` (method settings and system parameters) and,",
         "for model and drawing parameters, in a system file. Units are SI; a value may",
-        'also be a string with a unit, e.g. `"75 um"`, `"30 deg"`, `"1.13 kN*m"`.',
+        'also be a string with a unit, e.g. `"75 um"`, `"30 deg"`, `"1.13 kN*m"`. The',
+        "display unit is the one `survey parameters`, the figures and the reports show.",
         "Default `derived`: derived from the drawing data unless stated; `required`: must",
         "be stated; `none`: only where the method needs it.",
     ]
     rows = parameter_rows()
     for role, title in ROLE_TITLES.items():
-        lines += ["", f"## {title}", "", "| name | unit | default | rule | meaning |"]
-        lines.append("|---|---|---|---|---|")
+        lines += ["", f"## {title}", "", "| name | unit | display | default | rule | meaning |"]
+        lines.append("|---|---|---|---|---|---|")
         for row in rows:
             if row["role"] == role:
-                cells = [f"`{row['name']}`", row["unit"], row["value"], row["rule"]]
+                shown = PARAMETERS[row["name"]].display_unit
+                cells = [f"`{row['name']}`", row["unit"], shown, row["value"], row["rule"]]
                 cells.append(row["description"])
                 lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
     return "\n".join(lines) + "\n"
