@@ -22,9 +22,11 @@ def test_unmodified_ste_follows_mesh_stiffness():
 
 def test_some_relief_lowers_ste_rms():
     s = preset("bahk2013-1")
-    unmodified = static_summary(s, "fourier")["ste_rms"]
+    unmodified = static_summary(s, "fourier")["sun_ste_rms"]
     amounts = np.arange(2, 42, 4) * UM
-    relieved = [static_summary(s.replace(sun_tpm_amount=a), "fourier")["ste_rms"] for a in amounts]
+    relieved = [
+        static_summary(s.replace(sun_tpm_amount=a), "fourier")["sun_ste_rms"] for a in amounts
+    ]
     assert min(relieved) < 0.5 * unmodified
 
 
@@ -46,7 +48,7 @@ def test_full_static_equilibrium_and_complementarity(amount):
 
 def test_constant_stiffness_without_relief_has_no_static_fluctuation():
     summary = static_summary(preset("bahk2013-1"), "constant")
-    assert summary["sun_static_rms"] < 1e-15 and summary["ste_rms"] < 1e-15
+    assert summary["sun_rotation_rms"] < 1e-15 and summary["sun_ste_rms"] < 1e-15
 
 
 def test_ste_and_dynamic_optima_differ():
@@ -54,7 +56,7 @@ def test_ste_and_dynamic_optima_differ():
     minimised by different amounts of modification."""
     s = preset("bahk2013-1")
     amounts = np.arange(2, 142, 2) * UM
-    ste = [static_summary(s.replace(sun_tpm_amount=a), "fourier")["ste_rms"] for a in amounts]
+    ste = [static_summary(s.replace(sun_tpm_amount=a), "fourier")["sun_ste_rms"] for a in amounts]
     dynamic = PerturbationSolution(s, "fourier", 1).peaks(sun_tpm_amount=amounts)
     ste_best = amounts[np.argmin(ste)]
     dynamic_best = amounts[np.argmin(dynamic["sun_rotation_peak"])]

@@ -46,7 +46,7 @@ def test_fig7_bearing_loads_without_relief():
     k = mesh_stiffness(system, "sun", "fourier", False)
     t = np.arange(720) / 720
     eps = np.std(k.evaluate(t)) / k.mean
-    share = static_summary(system, "fourier")["static_planet_load_share"]
+    share = static_summary(system, "fourier")["planet_load_share"]
     assert share * system.n_planets == pytest.approx(np.ones(6), abs=eps**2)
 
 
@@ -65,7 +65,7 @@ def test_fig7_relief_reduces_bearing_load_fluctuation(amount, meshes):
         relieved["planet_bearing_load_peak_to_peak"].max()
         < none["planet_bearing_load_peak_to_peak"].max()
     )
-    assert relieved["static_load_sharing_factor"] < none["static_load_sharing_factor"]
+    assert relieved["load_sharing_factor"] < none["load_sharing_factor"]
 
 
 def test_ste_mesh_order_one_against_first_order_estimate():
@@ -92,4 +92,4 @@ def test_ste_mesh_order_one_against_first_order_estimate():
     _, ste = loaded_ste(system, "fourier")
     order1 = mesh_orders(ste)[0]
     assert order1 == pytest.approx(estimate, abs=tol)
-    assert static_summary(system, "fourier")["ste_orders"][0] == pytest.approx(order1)
+    assert static_summary(system, "fourier")["sun_ste_orders"][0] == pytest.approx(order1)

@@ -55,7 +55,8 @@ def open_store(path, partial: bool = False) -> xr.Dataset:
     one that `survey verify` finds damaged raises DamagedStore (missing data would
     read as NaN, a misplaced chunk as numbers). A store with pending points raises
     PartialStore unless `partial`; then its attrs get "partial" = "partial: n of m
-    points", which reports and figures show.
+    points", which reports and figures show. A coordinate the spec wrote in a unit
+    ("3000 rpm") carries that unit (display.WRITTEN), the unit its figures show.
     """
     if not Path(path).exists():
         raise FileNotFoundError(
@@ -78,7 +79,7 @@ def open_store(path, partial: bool = False) -> xr.Dataset:
                 "what is there"
             )
         ds.attrs["partial"] = note
-    return ds
+    return with_written_units(ds)
 
 
 def output_variables(ds: xr.Dataset) -> list[str]:

@@ -25,7 +25,7 @@ from ..gears.schema import PARAMETERS, parameters_with_role
 from ..gears.static import MESH_ORDERS, STATIC_SAMPLES, static_summary, static_waveforms
 from ..gears.stiffness import mesh_stiffness
 from .duty import COMBINE, LOAD_CASE, RULE_TEXT, combine, combined_name
-from .outputs import Output, method_outputs, method_waveforms, with_dims
+from .outputs import Output, method_outputs, method_waveforms, store_values, with_dims
 from .sampling import SAMPLE
 
 __all__ = [
@@ -624,7 +624,7 @@ class TimeDomainMethod(Method):
             waves = _history_values(result.history, system.n_planets, planets)
             waves["history_time"] = result.history["time"]
             out.update({k: v.reshape(shape + v.shape[1:]) for k, v in waves.items()})
-        for k, v in sweep_outputs(result).items():
+        for k, v in store_values(self.outputs, sweep_outputs(result)).items():
             if k == "planet_load_share":  # padded with NaN up to the largest system
                 v = np.pad(v, ((0, 0), (0, planets - v.shape[1])), constant_values=np.nan)
             out[k] = v.reshape(shape + v.shape[1:])
@@ -687,7 +687,7 @@ class StaticMethod(Method):
 
     def compute_group(self, spec, system, method_values, arrays):
         planets = len(_planet_numbers(spec))
-        out = static_summary(system, spec.stiffness_model)
+        out = store_values(self.outputs, static_summary(system, spec.stiffness_model))
         if method_values["history"]:
             waves = static_waveforms(system, spec.stiffness_model)
             history = _history_values(waves, system.n_planets, planets)

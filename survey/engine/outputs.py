@@ -9,6 +9,10 @@ type of `survey.gears.names.MESHES` ("{label}" becomes the mesh's label, e.g.
 "sun-planet"). Where two methods store one name with a different shape or wording,
 `extra_dims` and `long_name` map each method to its own.
 
+The physics layer (`survey.gears`) names its results in its own words ("sun_ste_rms",
+"planet_load_share"); `source` gives that name where it is not the store's, and
+`store_values` maps a method's physics results to store names.
+
 Everything else is derived from this table: the methods' outputs, the duty-cycle
 rules, the display units of the figures and docs/outputs.md.
 """
@@ -28,6 +32,7 @@ __all__ = [
     "method_waveforms",
     "method_outputs",
     "output_display_unit",
+    "store_values",
     "with_dims",
 ]
 
@@ -45,10 +50,15 @@ class Output:
     dtype: str = "float64"
     display: str = ""
     duty: str | None = None
+    source: str = ""  # the physics layer's name of the quantity (default: `name`)
 
     @property
     def display_unit(self) -> str:
         return self.display or self.units
+
+    @property
+    def physics(self) -> str:
+        return self.source or self.name
 
 
 @dataclass(frozen=True)
@@ -64,6 +74,7 @@ class _Declared:
     duty: str | None = None
     dtype: str = "float64"
     history: bool = False  # a waveform, stored with `history = true`
+    source: str | dict = ""  # the physics layer's name (per method), when not `name`
 
     def output(self, method: str, mesh: str | None = None) -> Output:
         def pick(value):
@@ -79,6 +90,7 @@ class _Declared:
             self.dtype,
             self.display,
             self.duty,
+            pick(self.source).format(**words),
         )
 
     def expand(self, method: str) -> tuple[Output, ...]:
@@ -189,7 +201,7 @@ _TABLE = (
             "(the reference of the dynamic factor)",
             _ST: "largest static {label} mesh force over one mesh cycle and the planets",
         },
-        (_TD, _ST), duty="max",
+        (_TD, _ST), duty="max", source={_TD: "", _ST: "{mesh}_mesh_force_peak"},
     ),
     _Declared(
         "{mesh}_dynamic_factor", "1", "1",
@@ -237,23 +249,26 @@ _TABLE = (
         "ste_rms", "m", "um",
         "RMS (mean removed) of the loaded static transmission error of the isolated "
         "sun-planet pair under T/N",
-        (_ST,),
+        (_ST,), source="sun_ste_rms",
     ),
     _Declared(
-        "ste_peak_to_peak", "m", "um", "peak-to-peak loaded static transmission error", (_ST,)
+        "ste_peak_to_peak", "m", "um", "peak-to-peak loaded static transmission error", (_ST,),
+        source="sun_ste_peak_to_peak",
     ),
     _Declared(
         "sun_static_rms", "m", "um",
         "RMS (mean removed) of static sun rotational deflection over a mesh cycle", (_ST,),
+        source="sun_rotation_rms",
     ),
     _Declared(
         "sun_static_peak_to_peak", "m", "um",
         "peak-to-peak static sun rotational deflection over a mesh cycle", (_ST,),
+        source="sun_rotation_peak_to_peak",
     ),
     _Declared(
         "ste_orders", "m", "um",
         "amplitude of mesh orders 1-5 of the sun-planet loaded static transmission error",
-        (_ST,), ("mesh_order",),
+        (_ST,), ("mesh_order",), source="sun_ste_orders",
     ),
     _Declared(
         "ring_ste_rms", "m", "um",
@@ -290,13 +305,13 @@ _TABLE = (
         "static_planet_load_share", "1", "1",
         "share of the total static planet bearing load carried by each planet, mean over "
         "one mesh cycle (1/N each when shared equally)",
-        (_ST,), ("planet",),
+        (_ST,), ("planet",), source="planet_load_share",
     ),
     _Declared(
         "static_load_sharing_factor", "1", "1",
         "static load sharing factor: largest planet bearing load over one mesh cycle / mean "
         "planet bearing load",
-        (_ST,),
+        (_ST,), source="load_sharing_factor",
     ),
     # -- waveforms (history = true) -------------------------------------------------------
     _Declared(
@@ -357,6 +372,12 @@ def method_waveforms(method: str) -> tuple[Output, ...]:
 OUTPUTS: dict[str, Output] = {
     out.name: out for d in _TABLE for m in d.methods for out in d.expand(m)
 }
+
+
+def store_values(outputs, physics: dict) -> dict:
+    """The physics results `physics` (physics names) under the store names of
+    `outputs` (those the physics gave)."""
+    return {o.name: physics[o.physics] for o in outputs if o.physics in physics}
 
 
 def duty_rules() -> dict[str, str]:

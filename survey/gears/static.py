@@ -9,6 +9,7 @@ import numpy as np
 
 from .contact import contact_tables, mesh_forces
 from .matrices import lumped_model
+from .names import MESHES
 from .parameters import GearSystem
 
 __all__ = [
@@ -157,28 +158,32 @@ def static_waveforms(
 def static_summary(system: GearSystem, stiffness_model: str) -> dict:
     """Static outputs over one mesh cycle (docs/spec.md, method static).
 
-    STE of the isolated sun-planet and ring-planet pairs: RMS (mean removed),
-    peak-to-peak [m], mesh orders 1-5 [m]; static sun rotation RMS and
-    peak-to-peak [m]; static mesh forces [N] (largest, and per planet);
-    planet bearing loads per planet: mean and peak-to-peak [N], load share [1],
-    and the static load sharing factor max_n max P_n / mean P [1]. Per-planet
-    arrays have length N.
+    Keys (physics names; the output schema maps them to the store's):
+    `<mesh>_ste_rms`, `<mesh>_ste_peak_to_peak` [m] and `<mesh>_ste_orders` (mesh
+    orders 1-5) [m] of the STE of the isolated sun-planet and ring-planet pairs (RMS
+    with the mean removed); `sun_rotation_rms` and `sun_rotation_peak_to_peak` [m] of
+    the static sun rotation; `<mesh>_mesh_force_peak` and
+    `planet_<mesh>_mesh_force_peak` [N], the largest static mesh force and each
+    planet's; `planet_bearing_load_mean` and `planet_bearing_load_peak_to_peak` [N]
+    per planet, `planet_load_share` [1] and `load_sharing_factor` max_n max P_n /
+    mean P [1]. Per-planet arrays have length N.
     """
     out = {}
-    for mesh, prefix in (("sun", ""), ("ring", "ring_")):
+    for mesh in MESHES:
         _, ste = loaded_ste(system, stiffness_model, mesh=mesh)
-        out[f"{prefix}ste_rms"], out[f"{prefix}ste_peak_to_peak"] = _rms_ptp(ste)
-        out[f"{prefix}ste_orders"] = mesh_orders(ste)
+        out[f"{mesh}_ste_rms"], out[f"{mesh}_ste_peak_to_peak"] = _rms_ptp(ste)
+        out[f"{mesh}_ste_orders"] = mesh_orders(ste)
     _, x, labels = full_static_deflection(system, stiffness_model)
-    out["sun_static_rms"], out["sun_static_peak_to_peak"] = _rms_ptp(x[:, labels.index("sun_u")])
+    sun = x[:, labels.index("sun_u")]
+    out["sun_rotation_rms"], out["sun_rotation_peak_to_peak"] = _rms_ptp(sun)
     forces, loads = static_loads(system, stiffness_model)
     n = system.n_planets
     for mesh, rows in (("sun", slice(0, n)), ("ring", slice(n, None))):
-        out[f"{mesh}_static_mesh_force_peak"] = float(forces[:, rows].max())
+        out[f"{mesh}_mesh_force_peak"] = float(forces[:, rows].max())
         out[f"planet_{mesh}_mesh_force_peak"] = forces[:, rows].max(axis=0)
     mean = loads.mean(axis=0)
     out["planet_bearing_load_mean"] = mean
     out["planet_bearing_load_peak_to_peak"] = np.ptp(loads, axis=0)
-    out["static_planet_load_share"] = mean / mean.sum()
-    out["static_load_sharing_factor"] = float(loads.max() / mean.mean())
+    out["planet_load_share"] = mean / mean.sum()
+    out["load_sharing_factor"] = float(loads.max() / mean.mean())
     return out
