@@ -23,10 +23,10 @@ import numpy as np
 import zarr
 
 from .. import __version__
+from ..gears.names import SYSTEM_AXIS
 from ..gears.schema import PARAMETERS
 from ..gears.systemfile import SystemFileError, load_system, system_definition
 from .blocks import BlockLayout
-from ..gears.names import SYSTEM_AXIS
 from .methods import METHODS, POINT_OK, POINT_PENDING
 from .sampling import SAMPLE
 from .spec import Spec, SpecError, parse_spec

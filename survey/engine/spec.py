@@ -22,8 +22,8 @@ from survey.errors import InputError
 
 from ..gears import PEAK_OUTPUTS, STIFFNESS_MODELS, GearSystem, ParameterError
 from ..gears.drawing import Resolved
-from ..gears.relief_optimum import OPTIMISABLE
 from ..gears.names import SYSTEM_AXIS
+from ..gears.relief_optimum import OPTIMISABLE
 from ..gears.schema import PARAMETERS, RELIEF_AMOUNT_LIMIT, did_you_mean
 from ..gears.systemfile import (
     SystemDefinition,

@@ -30,11 +30,11 @@ from zarr.codecs import BloscCodec, Crc32cCodec
 from survey.errors import StoreError
 
 from .. import __version__
+from ..gears.names import SYSTEM_AXIS
 from ..gears.schema import PARAMETERS
 from .blocks import BlockLayout
 from .duty import LOAD_CASE
 from .lock import check_lease
-from ..gears.names import SYSTEM_AXIS
 from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult
 from .sampling import SAMPLE
 from .systems import system_variables

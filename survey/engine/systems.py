@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..gears import modes
+from ..gears.names import MESH_LABELS, SYSTEM_AXIS
 from ..gears.schema import PARAMETERS
 from ..gears.stiffness import system_model
-from ..gears.names import MESH_LABELS, SYSTEM_AXIS
 
 __all__ = ["system_variables"]
 

@@ -163,4 +163,3 @@ def scale(unit: str, target: str) -> float:
     if size is None:
         raise ValueError(f"unit {unit!r} cannot be shown in {target!r}: another quantity")
     return float(size)
-
