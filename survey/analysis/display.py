@@ -62,17 +62,18 @@ def display(da: xr.DataArray) -> tuple[np.ndarray, str]:
     return values, short_label(str(da.name), shown)
 
 
-def display_value(value: float, units: str, name: str = "") -> tuple[float, str]:
-    """(value in the display unit of `name`, that unit) of an SI `value`."""
-    shown = unit_of(name, units)
+def display_value(value: float, units: str, name: str = "", shown: str = "") -> tuple[float, str]:
+    """(value in `shown` or else the display unit of `name`, that unit) of an SI `value`."""
+    shown = shown or unit_of(name, units)
     return float(value) * scale(units, shown), shown
 
 
-def format_value(value, units: str, name: str = "", digits: int = 4) -> str:
-    """`value` (SI) as text in the display unit of `name`, e.g. "15 um"; "NaN"."""
+def format_value(value, units: str, name: str = "", digits: int = 4, shown: str = "") -> str:
+    """`value` (SI) as text in `shown` or else the display unit of `name`, e.g. "15 um";
+    "NaN"."""
     if value is None or not np.isfinite(value):
         return "NaN"
-    shown, unit = display_value(value, units, name)
+    shown, unit = display_value(value, units, name, shown)
     return f"{shown:.{digits}g} {'' if unit == '1' else unit}".rstrip()
 
 

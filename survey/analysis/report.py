@@ -21,7 +21,7 @@ from ..engine.verify import DamagedStore, refuse_damaged
 from ..gears.mesh_orders import NOT_EXCITED
 from ..gears.names import RELIEF_AMOUNTS, RELIEF_STARTS
 from ..gears.schema import PARAMETERS
-from .display import format_value, with_written_units
+from .display import WRITTEN, format_value, with_written_units
 from .figures import plot_map, plot_response, plot_sensitivity, plot_sweep, save
 from .optima import optimum
 from .sensitivity import global_sensitivity
@@ -94,16 +94,17 @@ def output_variables(ds: xr.Dataset) -> list[str]:
     ]
 
 
-def _fmt(value, units, name="") -> str:
-    """An SI value as text in the display unit of variable `name`."""
-    return format_value(value, units, name)
+def _fmt(value, units, name="", shown="") -> str:
+    """An SI value as text in `shown` or the display unit of variable `name`."""
+    return format_value(value, units, name, shown=shown)
 
 
 def _cell(value, units) -> str:
-    """A coordinate value for a table: numbers in display units, names as they are."""
+    """A coordinate value for a table: numbers in display units (the unit its spec
+    wrote, where it wrote one), names as they are."""
     if not np.issubdtype(value.dtype, np.number):
         return str(value.values)
-    return _fmt(float(value), units, str(value.name))
+    return _fmt(float(value), units, str(value.name), value.attrs.get(WRITTEN, ""))
 
 
 def _first(da, keep):
@@ -278,8 +279,8 @@ def _axes_section(ds) -> list[str]:
         if np.issubdtype(values.dtype, np.number) and values.size > 12:
             steps = np.diff(values.astype(float))
             if np.allclose(steps, steps[0], rtol=1e-9, atol=0):
-                ends = (*values[[0, -1]], steps[0])
-                first, last, step = (_fmt(float(v), units, d) for v in ends)
+                ends, written = (*values[[0, -1]], steps[0]), ds[d].attrs.get(WRITTEN, "")
+                first, last, step = (_fmt(float(v), units, d, written) for v in ends)
                 lines.append(
                     f"- `{d}`: {values.size} values from {first} to {last} in steps of {step}"
                 )
@@ -519,7 +520,10 @@ def _sweep_table(ds, variable, out: Path) -> list[str]:
         end = bool(row["at_end"])
         ends += end
         cells.append(_fmt(float(row["peak"]), units, variable) + (" (sweep end)" if end else ""))
-        cells += [_fmt(float(row[a]), ds[a].attrs.get("units", "1"), a) for a in speeds]
+        cells += [
+            _fmt(float(row[a]), ds[a].attrs.get("units", "1"), a, ds[a].attrs.get(WRITTEN, ""))
+            for a in speeds
+        ]
         if bands is not None:
             cells.append(str(bands.sel({d: row[d].values for d in bands.dims}).values))
         ref, baseline = None, False
@@ -599,7 +603,8 @@ def report(store, out=None, partial: bool = False) -> Path:
 
 
 def _write_report(ds: xr.Dataset, out: Path) -> Path:
-    figures = _figures(with_written_units(ds), out)  # axes in the spec's own units
+    ds = with_written_units(ds)  # axes in the spec's own units
+    figures = _figures(ds, out)
     status = ds["block_status"].values
     failed_points = int(ds["block_failed_points"].values.sum())
     runs = json.loads(ds.attrs.get("runs", "[]"))
