@@ -228,7 +228,8 @@ def _plot(args) -> int:
         # a sweep output drawn against another axis is its peak over the sweep (a
         # dynamic Harris map), never the sweep's first point
         long_name = "peak over the sweep of " + da.attrs.get("long_name", args.variable)
-        da = da.max("mesh_frequency").assign_attrs(da.attrs, long_name=long_name)
+        label = f"peak {args.variable}"  # the figure's short name (analysis.display.LABEL)
+        da = da.max("mesh_frequency").assign_attrs(da.attrs, long_name=long_name, label=label)
     da = da.isel({d: 0 for d in da.dims if d not in keep})
     if (
         args.variable.endswith("_rms")

@@ -171,3 +171,18 @@ def test_every_figure_function_gives_a_title_and_labelled_axes():
     assert figures["sensitivity"].axes[0].get_ylabel() == "Morris index [um]"
     bars = [p.get_height() for p in figures["sensitivity"].axes[0].patches]
     assert bars[:2] == pytest.approx([2.0, 1.0])  # mu* in um
+
+
+def test_a_label_attr_names_a_derived_quantity_in_its_variables_unit():
+    a = np.linspace(0, 100, 11) * UM
+    peak = xr.DataArray(
+        (a - 40 * UM) ** 2 / UM,
+        dims="sun_tpm_amount",
+        coords={"sun_tpm_amount": ("sun_tpm_amount", a, {"units": "m"})},
+        name="sun_rotation_rms",
+        attrs={"units": "m", "label": "peak sun_rotation_rms"},  # e.g. the peak over a sweep
+    )
+    ax = plot_response(peak, "sun_tpm_amount").axes[0]
+    assert ax.get_ylabel() == "peak sun rotation rms [um]"
+    assert ax.get_title().startswith("peak sun rotation rms against")
+    plt.close(ax.figure)

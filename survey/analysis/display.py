@@ -20,6 +20,7 @@ from ..gears.schema import PARAMETERS, display_unit_of
 from ..gears.units import scale, to_si
 
 __all__ = [
+    "LABEL",
     "WRITTEN",
     "display",
     "display_units",
@@ -55,11 +56,15 @@ def display_units(da: xr.DataArray) -> tuple[str, str]:
     return units, da.attrs.get(WRITTEN) or unit_of(str(da.name), units)
 
 
+LABEL = "label"  # attr of a variable: its short name where it is not the store's
+
+
 def display(da: xr.DataArray) -> tuple[np.ndarray, str]:
-    """Values of `da` in its display unit, and the short label "name [unit]"."""
+    """Values of `da` in its display unit, and the short label "name [unit]" (the
+    LABEL attr, e.g. "peak sun_rotation_rms", instead of the name where given)."""
     units, shown = display_units(da)
     values = np.asarray(da.values, dtype=float) * scale(units, shown)
-    return values, short_label(str(da.name), shown)
+    return values, short_label(da.attrs.get(LABEL) or str(da.name), shown)
 
 
 def display_value(value: float, units: str, name: str = "", shown: str = "") -> tuple[float, str]:

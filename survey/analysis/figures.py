@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from ..gears.units import scale  # noqa: E402
-from .display import display, display_units, short_label  # noqa: E402
+from .display import LABEL, display, display_units, short_label  # noqa: E402
 from .optima import optimum  # noqa: E402
 from .sweeps import sweep_axis  # noqa: E402
 
@@ -51,7 +51,7 @@ def _short(label: str, width: int = 60) -> str:
 
 
 def _name(da: xr.DataArray) -> str:
-    return str(da.name).replace("_", " ")
+    return str(da.attrs.get(LABEL) or da.name).replace("_", " ")
 
 
 def _title(ax, text: str) -> None:
