@@ -19,7 +19,7 @@ from ..engine.store import FINISHED
 from ..engine.storeread import check_metadata, reading, require_attrs
 from ..engine.verify import DamagedStore, refuse_damaged
 from ..gears.mesh_orders import NOT_EXCITED
-from ..gears.names import RELIEF_AMOUNTS, RELIEF_STARTS
+from ..gears.names import RELIEF_AMOUNTS, RELIEF_STARTS, SPEED_AXES
 from ..gears.schema import PARAMETERS
 from .display import WRITTEN, format_value, with_written_units
 from .figures import plot_map, plot_response, plot_sensitivity, plot_sweep, save
@@ -509,7 +509,7 @@ def _sweep_table(ds, variable, out: Path) -> list[str]:
     bands = contact_loss_bands(ds)
     reference = _unmodified(ds, variable, peaks["peak"])
     rest = list(peaks["peak"].dims)
-    speeds = [a for a in ("mesh_frequency", "input_speed") if a in peaks]
+    speeds = [a for a in SPEED_AXES if a in peaks]
     header = rest + [f"peak {variable}"] + [f"at {a}" for a in speeds]
     header += ["contact loss band"] * (bands is not None)
     header += ["unmodified", _reduction_header(variable)]

@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from ..gears.names import SPEED_AXES
+
 __all__ = ["BOOKKEEPING", "contact_loss_bands", "of_interest", "sweep_axis", "sweep_peaks"]
 
-SWEEP_AXES = ("mesh_frequency", "input_speed")  # the time domain's sweep axis, one of
 # Outputs that describe the run or the contact, not a response to lower: never optimised,
 # never a peak table (contact loss appears as the band of each case instead).
 BOOKKEEPING = ("cycles_used", "contact_loss", "pair_contact_loss", "point_status")
@@ -16,7 +17,7 @@ BOOKKEEPING = ("cycles_used", "contact_loss", "pair_contact_loss", "point_status
 
 def sweep_axis(da: xr.DataArray) -> str | None:
     """The sweep axis of `da` (`mesh_frequency` or `input_speed`), or None."""
-    return next((a for a in SWEEP_AXES if a in da.dims), None)
+    return next((a for a in SPEED_AXES if a in da.dims), None)
 
 
 def of_interest(ds: xr.Dataset, variable: str) -> bool:
@@ -41,7 +42,7 @@ def sweep_peaks(ds: xr.Dataset, variable: str) -> xr.Dataset:
     da = ds[variable].compute()
     axis = sweep_axis(da)
     if axis is None:
-        raise ValueError(f"variable {variable!r} has no sweep axis: expected one of {SWEEP_AXES}")
+        raise ValueError(f"variable {variable!r} has no sweep axis: expected one of {SPEED_AXES}")
     empty = da.isnull().all(axis)
     index = da.fillna(-np.inf).argmax(axis)
     out = {"peak": da.max(axis, skipna=True).where(~empty)}

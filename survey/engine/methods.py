@@ -19,7 +19,7 @@ from ..gears import PEAK_OUTPUTS, PerturbationSolution, modes
 from ..gears.kinematics import mesh_frequency, sun_torque
 from ..gears.matrices import lumped_model
 from ..gears.mesh_orders import available_orders, largest_unmodified, not_excited
-from ..gears.names import MESHES, RELIEF_PARAMETERS, SYSTEM_AXIS
+from ..gears.names import MESHES, RELIEF_PARAMETERS, SPEED_AXES, SYSTEM_AXIS
 from ..gears.relief_optimum import optimal_amounts
 from ..gears.schema import PARAMETERS, parameters_with_role
 from ..gears.static import MESH_ORDERS, STATIC_SAMPLES, static_summary, static_waveforms
@@ -38,7 +38,6 @@ __all__ = [
 ]
 
 POINT_PENDING, POINT_OK, POINT_FAILED = 0, 1, 2
-SPEED_AXES = ("mesh_frequency", "input_speed")  # the time domain's sweep axis, one of
 # Parameters of a gear system, stated in a spec or a system file.
 SYSTEM_PARAMETERS = parameters_with_role("model", "drawing")
 

@@ -12,6 +12,7 @@ __all__ = [
     "RELIEF_AMOUNTS",
     "RELIEF_PARAMETERS",
     "RELIEF_STARTS",
+    "SPEED_AXES",
     "SYSTEM_AXIS",
 ]
 
@@ -22,3 +23,5 @@ RELIEF_AMOUNTS = tuple(f"{mesh}_tpm_amount" for mesh in MESHES)
 RELIEF_STARTS = tuple(f"{mesh}_tpm_start" for mesh in MESHES)
 RELIEF_PARAMETERS = ("sun_tpm_amount", "sun_tpm_start", "ring_tpm_amount", "ring_tpm_start")
 SYSTEM_AXIS = "system"  # the grid axis over gear systems (presets or system files)
+# The time domain's sweep axis, one of: the mesh frequency, or the input member's speed.
+SPEED_AXES = ("mesh_frequency", "input_speed")
