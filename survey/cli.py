@@ -173,7 +173,7 @@ def _report(args) -> int:
 
 
 def _parameters(args) -> int:
-    from .engine.reference import parameter_rows, parameters_markdown
+    from .engine.reference import parameters_listing, parameters_markdown
     from .gears import system_definition
 
     if args.markdown:
@@ -185,16 +185,10 @@ def _parameters(args) -> int:
             quantities = system_definition(args.system).resolve().quantities
         except InputError as err:  # the option named before what the system file lacks
             raise InputError(f"--system {args.system!r}: {err}") from None
-    print_parameters(parameter_rows(quantities), "value" if args.system else "default")
+    print(parameters_listing(quantities), end="")
     return EXIT_OK
 
 
-def print_parameters(rows: list[dict], value_header: str) -> None:
-    """The parameter table of `survey parameters`: name, unit, value, rule."""
-    header = {"name": "name", "unit": "unit", "value": value_header, "rule": "rule"}
-    widths = {k: max(len(str(r[k])) for r in [header, *rows]) for k in ("name", "unit", "value")}
-    for row in [header, *rows]:
-        print("  ".join(str(row[k]).ljust(widths[k]) for k in widths) + "  " + row["rule"])
 
 
 def _reading(args) -> int:

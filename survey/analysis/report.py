@@ -17,9 +17,11 @@ from ..engine.storeread import check_metadata, reading, require_attrs
 from ..engine.verify import refuse_damaged
 from ..errors import DamagedStore, PartialStore
 from ..gears.mesh_orders import NOT_EXCITED
+from ..gears.names import RELIEF_AMOUNTS, RELIEF_STARTS, SPEED_AXES
 from ..gears.schema import PARAMETERS
 from ..spec.sampling import SAMPLE
-from .figures import _DISPLAY, plot_map, plot_response, plot_sensitivity, plot_sweep, save
+from .display import WRITTEN, format_value, with_written_units
+from .figures import plot_map, plot_response, plot_sensitivity, plot_sweep, save
 from .optima import optimum
 from .sensitivity import global_sensitivity
 from .sweeps import contact_loss_bands, of_interest, sweep_axis, sweep_peaks
@@ -32,7 +34,7 @@ __all__ = [
     "report",
 ]
 
-RELIEF_AXES = ("sun_tpm_amount", "ring_tpm_amount", "sun_tpm_start", "ring_tpm_start")
+RELIEF_AXES = (*RELIEF_AMOUNTS, *RELIEF_STARTS)  # the amounts first
 # properties of the resonance, not responses to minimise or draw
 _PROPERTIES = ("natural_frequency", "resonant_mesh_frequency", "phasing_cancelled", "excited")
 _MAX_LINES = 8
@@ -47,7 +49,8 @@ def open_store(path, partial: bool = False) -> xr.Dataset:
     one that `survey verify` finds damaged raises DamagedStore (missing data would
     read as NaN, a misplaced chunk as numbers). A store with pending points raises
     PartialStore unless `partial`; then its attrs get "partial" = "partial: n of m
-    points", which reports and figures show.
+    points", which reports and figures show. A coordinate the spec wrote in a unit
+    ("3000 rpm") carries that unit (display.WRITTEN), the unit its figures show.
     """
     if not Path(path).exists():
         raise FileNotFoundError(
@@ -70,7 +73,7 @@ def open_store(path, partial: bool = False) -> xr.Dataset:
                 "what is there"
             )
         ds.attrs["partial"] = note
-    return ds
+    return with_written_units(ds)
 
 
 def output_variables(ds: xr.Dataset) -> list[str]:
@@ -85,18 +88,17 @@ def output_variables(ds: xr.Dataset) -> list[str]:
     ]
 
 
-def _fmt(value, units) -> str:
-    unit, factor = _DISPLAY.get(units, (units, 1.0))
-    if value is None or not np.isfinite(value):
-        return "NaN"
-    return f"{value * factor:.4g} {unit}".rstrip()
+def _fmt(value, units, name="", shown="") -> str:
+    """An SI value as text in `shown` or the display unit of variable `name`."""
+    return format_value(value, units, name, shown=shown)
 
 
 def _cell(value, units) -> str:
-    """A coordinate value for a table: numbers in display units, names as they are."""
+    """A coordinate value for a table: numbers in display units (the unit its spec
+    wrote, where it wrote one), names as they are."""
     if not np.issubdtype(value.dtype, np.number):
         return str(value.values)
-    return _fmt(float(value), units)
+    return _fmt(float(value), units, str(value.name), value.attrs.get(WRITTEN, ""))
 
 
 def _first(da, keep):
@@ -134,7 +136,7 @@ def _value_text(coord) -> str:
     value = coord.values
     if not np.issubdtype(value.dtype, np.number):
         return f"{coord.name} {value}" if coord.name == "system" else f"{coord.name} = {value}"
-    return f"{coord.name} = {_fmt(float(value), coord.attrs.get('units', '1'))}"
+    return f"{coord.name} = {_fmt(float(value), coord.attrs.get('units', '1'), coord.name)}"
 
 
 def _spec_parameter(ds, name):
@@ -168,9 +170,10 @@ def _title(ds, part, plotted) -> str:
             bounds = json.loads(ds.attrs.get("sampling", "{}")).get("bounds", {}).get(name)
             low, high = bounds or (float(value.min()), float(value.max()))
             unit = value.attrs.get("units", "1")
-            parts.append(f"{name} sampled from {_fmt(low, unit)} to {_fmt(high, unit)}")
+            low, high = _fmt(low, unit, name), _fmt(high, unit, name)
+            parts.append(f"{name} sampled from {low} to {high}")
             continue
-        parts.append(f"{name} = {_fmt(float(value), value.attrs.get('units', '1'))}")
+        parts.append(f"{name} = {_fmt(float(value), value.attrs.get('units', '1'), name)}")
     method = ds.attrs.get("method")
     if method == "perturbation" and "mode" not in fixed and "mode" not in plotted:
         parts.append(f"mode = {_spec_parameter(ds, 'mode')}")
@@ -192,11 +195,12 @@ def _draw(ds, variable, out: Path) -> list[tuple[str, str, str]]:
     map_axes = None
     if SAMPLE in da.dims:
         keep, what = [SAMPLE], f"global sensitivity of {variable}"
-    elif method == "timedomain" and "mesh_frequency" in da.dims:
-        others = [d for d in da.dims if d != "mesh_frequency"]
+    elif method == "timedomain" and sweep_axis(da) is not None:
+        axis = sweep_axis(da)
+        others = [d for d in da.dims if d != axis]
         hue = next((d for d in others if da.sizes[d] <= _MAX_LINES), None)
-        keep = ["mesh_frequency"] + ([hue] if hue else [])
-        what = f"{variable} against mesh frequency" + (
+        keep = [axis] + ([hue] if hue else [])
+        what = f"{variable} against {axis.replace('_', ' ')}" + (
             " (time domain and perturbation)" if f"perturbation_{variable}" in ds else ""
         )
     else:
@@ -218,7 +222,7 @@ def _draw(ds, variable, out: Path) -> list[tuple[str, str, str]]:
         if SAMPLE in da.dims:
             indices = global_sensitivity(ds.isel(selection), variable)
             fig, name = plot_sensitivity(indices), f"{variable}_sensitivity{suffix}.png"
-        elif keep[0] == "mesh_frequency":
+        elif method == "timedomain" and keep[0] == sweep_axis(da):
             twin = f"perturbation_{variable}"
             subset = ds[[variable, twin]] if twin in ds else ds[[variable]]
             fig = plot_sweep(subset.isel(selection), variable, keep[1] if len(keep) > 1 else None)
@@ -269,9 +273,10 @@ def _axes_section(ds) -> list[str]:
         if np.issubdtype(values.dtype, np.number) and values.size > 12:
             steps = np.diff(values.astype(float))
             if np.allclose(steps, steps[0], rtol=1e-9, atol=0):
+                ends, written = (*values[[0, -1]], steps[0]), ds[d].attrs.get(WRITTEN, "")
+                first, last, step = (_fmt(float(v), units, d, written) for v in ends)
                 lines.append(
-                    f"- `{d}`: {values.size} values from {_fmt(float(values[0]), units)} to "
-                    f"{_fmt(float(values[-1]), units)} in steps of {_fmt(float(steps[0]), units)}"
+                    f"- `{d}`: {values.size} values from {first} to {last} in steps of {step}"
                 )
                 continue
         shown = ", ".join(_cell(ds[d][i], units) for i in range(values.size))
@@ -314,7 +319,7 @@ def _unmodified(ds, variable, da=None):
     if name.startswith("optimal_") and f"unmodified_{name[8:]}" in ds:
         return ds[f"unmodified_{name[8:]}"]
     da = ds[variable] if da is None else da
-    amounts = [a for a in ("sun_tpm_amount", "ring_tpm_amount") if a in da.dims]
+    amounts = [a for a in RELIEF_AMOUNTS if a in da.dims]
     if not amounts or any(float(ds[a].min()) != 0.0 for a in amounts):
         return None
     ref = da.sel(dict.fromkeys(amounts, 0.0))
@@ -334,7 +339,7 @@ def _not_excited(ds, variable):
         found.append(cancelled.isel({a: 0 for a in RELIEF_AXES if a in cancelled.dims}))
     if "excited" in ds and str(variable).startswith("optimal_"):
         found.append(ds["excited"] == 0)
-    amounts = [a for a in ("sun_tpm_amount", "ring_tpm_amount") if a in da.dims]
+    amounts = [a for a in RELIEF_AMOUNTS if a in da.dims]
     reference = _unmodified(ds, variable)
     if amounts and reference is not None:
         ends = da.isel({a: [0, -1] for a in amounts})
@@ -371,14 +376,14 @@ def _table(ds, variable, best, axes, out: Path) -> list[str]:
         if here is not None and bool(here.all()):
             silent += 1  # a number at round-off: no optimum, no reduction
             cells += ["not excited"] * len(axes)
-            cells += [_fmt(float(row["value"]), units), "-", "not excited"]
+            cells += [_fmt(float(row["value"]), units, variable), "-", "not excited"]
             rows.append(cells)
             continue
         for a in axes:
             value = float(row[f"optimal_{a}"])
             flag = a in ds.dims and _edge(ds, a, value)
             edges += flag
-            text = _fmt(value, ds[a].attrs.get("units", "1") if a in ds else "m")
+            text = _fmt(value, ds[a].attrs.get("units", "1") if a in ds else "m", a)
             cells.append(text + (" (grid edge)" if flag else ""))
         value = float(row["value"])
         ref = None
@@ -387,7 +392,8 @@ def _table(ds, variable, best, axes, out: Path) -> list[str]:
             located = {a: float(row[f"optimal_{a}"]) for a in axes if a in reference.dims}
             if np.isfinite(list(located.values())).all():  # NaN: every point failed
                 ref = float(reference.sel({**at, **located}))
-        cells += [_fmt(value, units), _fmt(ref, units) if ref is not None else "n/a"]
+        cells += [_fmt(value, units, variable)]
+        cells.append(_fmt(ref, units, variable) if ref is not None else "n/a")
         cells.append(_reduction(value, ref, _increment(variable)))
         rows.append(cells)
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -497,7 +503,7 @@ def _sweep_table(ds, variable, out: Path) -> list[str]:
     bands = contact_loss_bands(ds)
     reference = _unmodified(ds, variable, peaks["peak"])
     rest = list(peaks["peak"].dims)
-    speeds = [a for a in ("mesh_frequency", "input_speed") if a in peaks]
+    speeds = [a for a in SPEED_AXES if a in peaks]
     header = rest + [f"peak {variable}"] + [f"at {a}" for a in speeds]
     header += ["contact loss band"] * (bands is not None)
     header += ["unmodified", _reduction_header(variable)]
@@ -507,8 +513,11 @@ def _sweep_table(ds, variable, out: Path) -> list[str]:
         cells = [_cell(row[d], ds[d].attrs.get("units", "1")) for d in rest]
         end = bool(row["at_end"])
         ends += end
-        cells.append(_fmt(float(row["peak"]), units) + (" (sweep end)" if end else ""))
-        cells += [_fmt(float(row[a]), ds[a].attrs.get("units", "1")) for a in speeds]
+        cells.append(_fmt(float(row["peak"]), units, variable) + (" (sweep end)" if end else ""))
+        cells += [
+            _fmt(float(row[a]), ds[a].attrs.get("units", "1"), a, ds[a].attrs.get(WRITTEN, ""))
+            for a in speeds
+        ]
         if bands is not None:
             cells.append(str(bands.sel({d: row[d].values for d in bands.dims}).values))
         ref, baseline = None, False
@@ -516,7 +525,7 @@ def _sweep_table(ds, variable, out: Path) -> list[str]:
             at = {d: row[d].values for d in reference.dims}
             ref = float(reference.sel(at))
             baseline = all(float(row[a]) == 0.0 for a in RELIEF_AXES[:2] if a in rest)
-        cells.append(_fmt(ref, units) if ref is not None else "n/a")
+        cells.append(_fmt(ref, units, variable) if ref is not None else "n/a")
         # the unmodified case itself: nothing to compare with, not "0.0 %"
         cells.append(
             "-" if baseline else _reduction(float(row["peak"]), ref, _increment(variable))
@@ -588,6 +597,7 @@ def report(store, out=None, partial: bool = False) -> Path:
 
 
 def _write_report(ds: xr.Dataset, out: Path) -> Path:
+    ds = with_written_units(ds)  # axes in the spec's own units
     figures = _figures(ds, out)
     status = ds["block_status"].values
     failed_points = int(ds["block_failed_points"].values.sum())

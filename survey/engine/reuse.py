@@ -24,12 +24,13 @@ import zarr
 
 from .. import __version__
 from ..errors import SpecError, SystemFileError
+from ..gears.names import SYSTEM_AXIS
 from ..gears.schema import PARAMETERS
 from ..gears.systemfile import load_system, system_definition
 from ..spec.model import Spec, parse_spec
 from ..spec.sampling import SAMPLE
 from .blocks import BlockLayout
-from .methods import METHODS, POINT_OK, POINT_PENDING, SYSTEM_AXIS
+from .methods import METHODS, POINT_OK, POINT_PENDING
 from .store import (
     FINISHED,
     RESULTS_VERSION,

@@ -30,12 +30,13 @@ from zarr.codecs import BloscCodec, Crc32cCodec
 from survey.errors import StoreMismatch
 
 from .. import __version__
+from ..gears.names import SYSTEM_AXIS
 from ..gears.schema import PARAMETERS
 from ..spec.duty import LOAD_CASE
 from ..spec.sampling import SAMPLE
 from .blocks import BlockLayout
 from .lock import check_lease
-from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, SYSTEM_AXIS, BlockResult
+from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult
 from .systems import system_variables
 
 __all__ = [

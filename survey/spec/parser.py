@@ -15,9 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..engine.methods import METHODS, SYSTEM_AXIS, SYSTEM_PARAMETERS
+from ..engine.methods import METHODS, SYSTEM_PARAMETERS
 from ..errors import ParameterError, SpecError, SystemFileError
 from ..gears import STIFFNESS_MODELS
+from ..gears.names import SYSTEM_AXIS
 from ..gears.schema import PARAMETERS, did_you_mean
 from ..gears.systemfile import convert, parse_system, rule_error, system_definition
 from ..gears.units import exact
