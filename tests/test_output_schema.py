@@ -3,11 +3,10 @@ rules read from it, and the parameter flags that say which axes a method vectori
 
 from collections import Counter
 
-from survey.engine.duty import COMBINE
-
 from survey.engine import outputs
 from survey.engine.methods import METHODS
 from survey.gears.schema import PARAMETERS
+from survey.spec.duty import COMBINE
 
 
 def test_each_stored_output_is_declared_exactly_once():
