@@ -5,6 +5,8 @@ their exact decimals (a grid written "15 um" or {start, stop, num} is found by
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +15,7 @@ import xarray as xr
 
 from survey.cli import main
 from survey.engine.spec import SpecError, load_spec, parse_spec
+from survey.gears import units
 from survey.gears.units import to_si
 
 QUICKSTART = str(Path(__file__).parents[1] / "pipelines" / "quickstart.toml")
@@ -126,3 +129,26 @@ def test_a_store_written_with_binary_grid_steps_is_refused_with_the_way_on(
     err = capsys.readouterr().err
     assert "another spec" in err
     assert "--overwrite" in err and f"--reuse {store}" in err
+
+
+@pytest.mark.parametrize("written, unit", sorted(units._SIZES))
+@pytest.mark.parametrize("number", ["15", "-5", "0.5", ".5", "+2", "1e-3", "1.5E3", "2.50", "0"])
+def test_table_of_common_units_is_pints_exact_size(written, unit, number, monkeypatch):
+    """Every unit the table serves without pint converts to the same decimal (value and
+    digits) as pint's registry gives, for numbers in every form a spec writes."""
+    value = f"{number} {written}"
+    served = units._convert(value, unit)
+    monkeypatch.setattr(units, "_SIZES", {})
+    by_pint = units._convert(value, unit)
+    assert served == by_pint
+    assert [str(x) for x in served] == [str(x) for x in by_pint]
+
+
+def test_reading_the_shipped_systems_and_quickstart_needs_no_pint():
+    """The quickstart and both shipped system files are read from the table alone."""
+    code = (
+        "import sys; from survey.engine.spec import load_spec; "
+        f"load_spec({QUICKSTART!r}); print('pint' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

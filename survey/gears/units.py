@@ -13,6 +13,12 @@ first: "Nm", "kNm", "Nmm" (newton metres, not a pint name), "RPM", "r/min",
 middle dot. A rate counts revolutions where the one side has an angle and the
 other not, as DIN 1301 reads a rotational speed n: "3000 1/min", "3000 min^-1" and
 "50 Hz" are 3000 rpm as a speed in rad/s, and "3000 rpm" is 50 Hz as a frequency.
+
+Importing pint and building its registry costs about half a second, more than the
+rest of reading a spec. The units of gear drawings and system files ("75 um",
+"20 deg", "2.2 kg", "698e6 N/m", ...) are therefore looked up in `_SIZES`, the exact
+decimal sizes pint gives them (tests/test_units.py checks every entry against pint);
+anything else, and every message, goes through pint.
 """
 
 from __future__ import annotations
@@ -35,6 +41,34 @@ _SHOP_FLOOR = (
 _NUMBER = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 # Enough digits that rounding the decimal result to a double is the only rounding.
 _CONTEXT = decimal.Context(prec=40)
+# A number `_SIZES` may serve: pint reads an integer part with a leading zero ("007")
+# otherwise, so such numbers go to pint.
+_PLAIN_NUMBER = re.compile(r"^\s*[-+]?(?:(?:0|[1-9]\d*)(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?")
+# (unit as written after the rewrites, SI unit) -> its exact size in SI, as pint's
+# decimal registry gives it (the digits of pint's pi included).
+_SIZES = {
+    (written, unit): Decimal(size)
+    for unit, sizes in {
+        "m": {
+            **{"m": "1", "mm": "0.001", "um": "0.000001", "cm": "0.01", "nm": "1E-9"},
+            "in": "0.02540000000000000000000000000",
+        },
+        "rad": {"rad": "1", "deg": "0.01745329251994329576923690768", "mrad": "0.001"},
+        "kg": {"kg": "1", "g": "0.001"},
+        "N/m": {"N/m": "1", "N/mm": "1E+3", "N/um": "1E+6"},
+        "Pa": {"Pa": "1", "MPa": "1E+6", "GPa": "1E+9", "N/mm^2": "1E+6"},
+        "N m": {"N m": "1", "N*m": "1", "kN*m": "1E+3", "N*mm": "0.001"},
+        "1/m": {"1/m": "1", "1/mm": "1E+3", "1/in": "39.37007874015748031496062990"},
+        "kg/m^3": {"kg/m^3": "1", "g/cm^3": "1E+3"},
+        "Hz": {"Hz": "1", "kHz": "1E+3", "rpm": "0.01666666666666666666666666666666666666667"},
+        "rad/s": {
+            "rad/s": "1",
+            "rpm": "0.1047197551196597746154214461",
+            "Hz": "6.283185307179586476925286766",
+        },
+    }.items()
+    for written, size in sizes.items()
+}
 
 # What a quantity of each dimension is, in the words of the message; the first unit
 # of each kind is the example.
@@ -89,6 +123,11 @@ def _convert(value: str, unit: str) -> tuple[Decimal, str, Decimal]:
     if _NUMBER.match(text) is None:
         raise ValueError(_expected(unit, value, "it does not start with a number"))
     written = _NUMBER.sub("", text).strip() or unit
+    size = _SIZES.get((written, unit))
+    number = _PLAIN_NUMBER.match(text)
+    if size is not None and number is not None and number.end() == _NUMBER.match(text).end():
+        with decimal.localcontext(_CONTEXT):
+            return Decimal(number.group().strip()) * size, written, size
     ureg = _registry()
     target = ureg.Unit("dimensionless" if unit == "1" else unit)
     try:
