@@ -143,7 +143,7 @@ def test_version_option_prints_the_package_version(capsys):
     assert capsys.readouterr().out.strip() == f"gear-survey {survey.__version__}"
 
 
-# Predicted at 700 x 3 ms of one core, over AUTO_SECONDS: `auto` starts a local cluster.
+# The local cluster's worker processes are spawned: they import the main module again.
 PLAIN_SCRIPT = """\
 import survey
 
@@ -154,6 +154,7 @@ ds = survey.run(
         "system": "bahk2013-1",
         "grid": {"sun_planet_stiffness": {"start": 4e8, "stop": 8e8, "num": 700}},
     },
+    scheduler="local",
     progress=False,
 )
 print("points", ds.sizes["sun_planet_stiffness"], bool((ds.sun_rotation_peak > 0).all()))

@@ -27,7 +27,13 @@ from .lock import StoreLock, check_lease
 from .methods import METHODS, POINT_FAILED, check_stiffness
 from .progress import Progress, new_topic, reporter
 from .reuse import compute_reusing, describe, plan_reuse
-from .schedulers import AUTO_SECONDS, check_scheduler, choose_scheduler, open_executor
+from .schedulers import (
+    AUTO_SECONDS,
+    check_scheduler,
+    choose_scheduler,
+    open_executor,
+    release_core,
+)
 from .spec import Spec, SpecError, load_spec, parse_spec
 from .store import (
     BLOCK_DONE,
@@ -205,6 +211,7 @@ def run_block(task, previous=None) -> tuple[int, int, int, str, int]:
         status, message = BLOCK_FAILED, f"{type(err).__name__}: {err}"
         copied = 0
     seconds = time.perf_counter() - start
+    release_core()  # the next block computes while this one writes
     write_block(store, layout, block, result, status, message, seconds, lease=fence)
     return block, status, result.n_failed, message, copied
 

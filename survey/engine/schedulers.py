@@ -1,12 +1,13 @@
-"""Where the blocks run: in this process or on an embedded local Dask cluster,
-chosen by the predicted cost (auto, the default), threads, a plain loop for
-debugging, a running `dask scheduler`, or Slurm/PBS through dask-jobqueue. Every
-executor yields (item, result or exception) as tasks finish, so progress and
-failures are handled in one place."""
+"""Where the blocks run: in this process, one block after another or on a pool of
+threads, chosen by the predicted cost (auto, the default), on an embedded local
+Dask cluster of processes, a running `dask scheduler`, or Slurm/PBS through
+dask-jobqueue. Every executor yields (item, result or exception) as tasks finish,
+so progress and failures are handled in one place."""
 
 from __future__ import annotations
 
 import contextlib
+import os
 import re
 import signal
 import sys
@@ -23,11 +24,15 @@ __all__ = [
     "choose_scheduler",
     "jobqueue_cluster",
     "open_executor",
+    "release_core",
 ]
 
 SCHEDULERS = ("auto", "local", "threads", "synchronous", "slurm", "pbs")
 # auto: a survey the cost model puts under this many seconds of one core runs in this
-# process; a local cluster costs about 2 s to start, more than such a survey takes.
+# process one block after another; a longer one on a pool of threads, one per core.
+# The kernels release the GIL (the time-domain kernel is compiled nogil, numpy's large
+# array operations release it), so threads share the compiled kernels and the parsed
+# spec, and start in milliseconds where a local cluster of processes takes seconds.
 AUTO_SECONDS = 2.0
 _TCP = re.compile(r"^tcp://[^\s:/]+:\d+$")
 DEFAULT_WORKERS = 2
@@ -58,10 +63,10 @@ def check_scheduler(scheduler: str, workers: int | None) -> None:
 
 def choose_scheduler(scheduler: str, predicted_seconds: float) -> str:
     """The scheduler to open: "auto" becomes "synchronous" (in this process) when the
-    survey is predicted to take under AUTO_SECONDS of one core, "local" otherwise."""
+    survey is predicted to take under AUTO_SECONDS of one core, "threads" otherwise."""
     if scheduler != "auto":
         return scheduler
-    return "synchronous" if predicted_seconds < AUTO_SECONDS else "local"
+    return "synchronous" if predicted_seconds < AUTO_SECONDS else "threads"
 
 
 class Executor:
@@ -87,6 +92,97 @@ class _Synchronous(Executor):
                 yield item, fn(item)
             except Exception as err:  # noqa: BLE001 - reported per block by the caller
                 yield item, err
+
+
+class _Threads(Executor):
+    """A pool of threads in this process (no Dask): the blocks share the imported
+    modules, the compiled kernels and the parsed spec. At most `n` blocks compute at
+    once (one per core); a block that has computed writes its chunks while the next
+    one computes (`release_core`), so the pool has a writer thread per core too."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.description = f"{n} threads in this process (no Dask), writes beside compute"
+
+    def results(self, fn, items, after=None):
+        from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+        items, after = list(items), after or {}
+        waiting: dict[int, list[int]] = {}  # position -> the positions chained after it
+        for i, j in after.items():
+            waiting.setdefault(j, []).append(i)
+        computing = threading.BoundedSemaphore(self.n)
+        stopped = threading.Event()
+        pool = ThreadPoolExecutor(2 * self.n, thread_name_prefix="survey-block")
+        running = {}  # future -> position
+
+        def task(item, *previous):
+            computing.acquire()
+            _core.release = computing.release
+            try:
+                if stopped.is_set():  # the run ended while this task waited for a core
+                    raise CancelledError("the run stopped before this block started")
+                return fn(item, *previous)
+            finally:
+                release_core()
+
+        def submit(i, *previous):
+            running[pool.submit(task, items[i], *previous)] = i
+
+        try:
+            for i in range(len(items)):
+                if i not in after:
+                    submit(i)
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    finished = [(running.pop(future), future.exception())]
+                    while finished:
+                        i, error = finished.pop()
+                        outcome = future.result() if error is None else error
+                        yield items[i], outcome
+                        for k in waiting.pop(i, ()):
+                            if error is None:
+                                submit(k, outcome)
+                            else:  # as in Dask: a task chained after a failed one fails
+                                finished.append((k, error))
+        finally:  # stopped early (a signal, an error): the blocks computing finish first
+            stopped.set()
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+class CancelledError(RuntimeError):
+    """A block not run because its run had stopped."""
+
+
+_core = threading.local()  # .release: how the task on this thread gives up its core
+
+
+def release_core() -> None:
+    """Let the next block compute on this core while the calling task goes on (writing
+    what it computed): a thread of `_Threads` gives back its core, a task on a Dask
+    worker secedes from the worker's thread pool. Elsewhere (one process, one block
+    after another) nothing happens. The task's result still arrives when it returns."""
+    release = getattr(_core, "release", None)
+    if release is not None:
+        _core.release = None
+        release()
+    elif "distributed" in sys.modules:  # not imported: not in a Dask worker
+        from distributed import get_worker, secede
+
+        try:
+            get_worker()
+        except ValueError:
+            return
+        secede()
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 class _Distributed(Executor):
@@ -265,6 +361,9 @@ def open_executor(scheduler: str, workers: int | None) -> Iterator[Executor]:
     if scheduler == "synchronous":
         yield _Synchronous()
         return
+    if scheduler == "threads":
+        yield _Threads(workers or cores())
+        return
     from distributed import Client, LocalCluster
 
     with contextlib.ExitStack() as stack:
@@ -280,12 +379,6 @@ def open_executor(scheduler: str, workers: int | None) -> Iterator[Executor]:
                     n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
                 )
                 description = f"local Dask cluster, {n} single-threaded worker processes"
-            elif scheduler == "threads":
-                n = workers or DEFAULT_WORKERS
-                cluster = LocalCluster(
-                    n_workers=1, threads_per_worker=n, processes=False, dashboard_address=":0"
-                )
-                description = f"Dask threads, {n} threads in one process"
             else:
                 cluster = jobqueue_cluster(scheduler, workers)
                 job_ids = cluster.submitted_job_ids  # grows as the cluster submits jobs

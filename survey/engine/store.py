@@ -593,15 +593,10 @@ def write_block(
     `check_lease` (LeaseLost once another run took the store over) and the block
     records the generation in `block_lease`.
     """
-    with zarr.config.set({"array.write_empty_chunks": True}):
-        _write_block(path, layout, block, result, status, message, seconds, lease)
-
-
-def _write_block(path, layout, block, result, status, message, seconds, lease) -> None:
     lease_file, token, generation = lease or (None, None, 0)
     if lease_file is not None:
         check_lease(lease_file, token)
-    group = zarr.open_group(path, mode="r+")
+    group = _Written(zarr.open_group(path, mode="r+"))
     spec_hash = group.attrs["spec_hash"]
     region = layout.region(block)
     entry = (slice(block, block + 1),)
@@ -636,6 +631,22 @@ def _write_block(path, layout, block, result, status, message, seconds, lease) -
     if lease_file is not None:
         check_lease(lease_file, token)  # last fence before the commit
     group["block_status"][block : block + 1] = status
+
+
+class _Written:
+    """A store's group whose arrays write every chunk, also one of the fill value
+    only (see CHECKSUM). Set per array, not by `zarr.config.set`, whose global setting
+    blocks written at once in threads of one process would undo for each other."""
+
+    def __init__(self, group):
+        self.group = group
+        self.attrs = group.attrs
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.group
+
+    def __getitem__(self, name: str):
+        return self.group[name].with_config({"write_empty_chunks": True})
 
 
 def _stored_dtype(array):
