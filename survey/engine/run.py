@@ -163,6 +163,16 @@ def _spec(text: str, systems: bytes) -> Spec:
     return parse_spec(text, check_values=False, systems=pickle.loads(systems))
 
 
+def warm_up(text: str, systems: bytes) -> None:
+    """Compute one point of the survey and drop it, so that the blocks of a fresh
+    worker find its imports done, its compiled kernels loaded and its spec parsed
+    (the first block of a cold worker took about 1 s longer). Runs on a worker."""
+    spec = _spec(text, systems)
+    values = {a: v[:1] for a, v in spec.grid.items()}
+    with contextlib.suppress(Exception):  # a point that fails fails again in its block
+        METHODS[spec.method].compute(spec, values)
+
+
 def run_block(task, previous=None) -> tuple[int, int, int, str, int]:
     """Compute and write one block; runs on a worker.
 
@@ -264,6 +274,8 @@ def run_survey(
                     raise SpecError(
                         f"--scheduler {scheduler!r} could not be started: {err}"
                     ) from None
+            # The workers warm up while the store is examined and its template written.
+            executor.warm(warm_up, spec.text, pickle.dumps(spec.systems))
             lease = held.enter_context(StoreLock(store, job_ids=lambda: executor.job_ids, log=log))
             layout, resume = examine_store(spec, store, overwrite)
             if not resume:

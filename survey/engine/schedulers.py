@@ -82,6 +82,10 @@ class Executor:
         then gets that item's result as a second argument it may ignore."""
         raise NotImplementedError
 
+    def warm(self, fn: Callable, *args) -> None:
+        """Start `fn(*args)` on every worker there is now, before any block: it loads
+        what each block needs (`run.warm_up`). Blocks may start before it ends."""
+
 
 class _Synchronous(Executor):
     description = "synchronous (one process, no Dask)"
@@ -104,8 +108,16 @@ class _Threads(Executor):
         self.n = n
         self.description = f"{n} threads in this process (no Dask), writes beside compute"
 
+    def warm(self, fn, *args):
+        # one warm process: a thread warms it while the main thread writes the template
+        self.warming = threading.Thread(target=fn, args=args, daemon=True)
+        self.warming.start()
+
     def results(self, fn, items, after=None):
         from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+        if getattr(self, "warming", None) is not None:  # the first blocks find it warm
+            self.warming.join()
 
         items, after = list(items), after or {}
         waiting: dict[int, list[int]] = {}  # position -> the positions chained after it
@@ -191,6 +203,13 @@ class _Distributed(Executor):
         self.description = description
         services = client.scheduler_info().get("services", {})
         self.dashboard = client.dashboard_link if "dashboard" in services else None
+
+    def warm(self, fn, *args):
+        workers = self.client.scheduler_info().get("workers", {})
+        self.warming = [  # submitted first: each worker runs its own before any block
+            self.client.submit(fn, *args, workers=[w], allow_other_workers=False, pure=False)
+            for w in workers
+        ]
 
     def results(self, fn, items, after=None):
         from distributed import as_completed
