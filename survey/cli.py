@@ -52,7 +52,8 @@ def _parser() -> argparse.ArgumentParser:
         "--scheduler",
         default="auto",
         help="auto (default: in this process when predicted under 2 s of one core, else "
-        "a local Dask cluster), local, threads, synchronous, tcp://HOST:PORT, slurm or pbs",
+        "threads), threads (a pool of threads in this process, one per core), local (a "
+        "local Dask cluster of processes), synchronous, tcp://HOST:PORT, slurm or pbs",
     )
     run.add_argument("--workers", type=int, help="worker processes, threads or jobs (default 2)")
     run.add_argument(
