@@ -107,7 +107,7 @@ def one_worker(spec_text: str, tmp: Path) -> dict:
     """5: the blocks of `spec_text` on one thread of the pool (writes beside compute)
     and one after another (synchronous), in this process: wall per block, and the
     compute (block_seconds) and write (write_block alone) per block [s]."""
-    from survey.engine.run import run_block
+    from survey.engine.run import run_block, warm_up
     from survey.engine.schedulers import open_executor
     from survey.engine.store import BLOCK_DONE, create_store, write_block
 
@@ -116,6 +116,7 @@ def one_worker(spec_text: str, tmp: Path) -> dict:
     layout = plan_blocks(spec, method)
     systems = pickle.dumps(spec.systems)
     out = {"blocks": layout.n_blocks}
+    warm_up(spec.text, systems)  # both executors find this process warm
     for scheduler in ("synchronous", "threads"):
         store = tmp / f"{scheduler}.zarr"
         create_store(store, spec, method, layout)
