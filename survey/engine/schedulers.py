@@ -198,13 +198,18 @@ def cores() -> int:
 
 
 class _Distributed(Executor):
-    def __init__(self, client, description):
+    def __init__(self, client, description, fresh=False):
         self.client = client
         self.description = description
+        self.fresh = fresh  # workers started for this executor (the local cluster)
         services = client.scheduler_info().get("services", {})
         self.dashboard = client.dashboard_link if "dashboard" in services else None
 
     def warm(self, fn, *args):
+        # Only the workers of a local cluster are fresh: those of a running scheduler
+        # (tcp://) are shared and long-lived, a batch cluster has none yet.
+        if not self.fresh:
+            return
         workers = self.client.scheduler_info().get("workers", {})
         self.warming = [  # submitted first: each worker runs its own before any block
             self.client.submit(fn, *args, workers=[w], allow_other_workers=False, pure=False)
@@ -407,6 +412,6 @@ def open_executor(scheduler: str, workers: int | None) -> Iterator[Executor]:
                 )
             stack.enter_context(cluster)
             client = stack.enter_context(Client(cluster))
-        executor = _Distributed(client, description)
+        executor = _Distributed(client, description, fresh=scheduler == "local")
         executor.job_ids = job_ids
         yield executor
