@@ -189,8 +189,6 @@ def _parameters(args) -> int:
     return EXIT_OK
 
 
-
-
 def _reading(args) -> int:
     """The command of `args` on its stores, each first checked to exist, with a store
     that breaks while it is read reported as UnreadableStore, not raised."""
@@ -214,7 +212,8 @@ _STORE = ("store", {"help": "zarr store path"})
 _RUNS = (
     ("--scheduler", {"default": "auto", "help": "where the surveys run: auto (default: in this "
                      f"process when predicted under {AUTO_SECONDS:g} s of one core, else a "
-                     f"local Dask cluster), {', '.join(s for s in SCHEDULERS if s != 'auto')} "
+                     "pool of threads in this process, one per core; local is a Dask "
+                     f"cluster of processes), {', '.join(s for s in SCHEDULERS if s != 'auto')} "
                      "or tcp://HOST:PORT"}),
     ("--workers", {"type": int, "help": "worker processes, threads or jobs (default "
                    f"{DEFAULT_WORKERS})"}),
