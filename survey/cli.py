@@ -254,7 +254,8 @@ _COMMANDS = (
         ("--y", {"help": "second axis: a contour map over x and y"}),
         ("--hue", {"help": "axis with one line per value"}),
         ("--sel", {"action": "append", "default": [], "metavar": "AXIS=VALUE",
-                   "help": "fix an axis at its nearest value (SI), repeatable"}),
+                   "help": "fix an axis at its nearest value, in SI or with a unit "
+                   "('sun_tpm_amount=15 um'), repeatable"}),
         ("--out", {"help": "PNG path (default: <store>.<variable>.png)"}),
         _PARTIAL,
     )),

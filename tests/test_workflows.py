@@ -103,7 +103,7 @@ def _store():
     [
         ({"variable": "ring_rotation_peak"}, "VARIABLE 'ring_rotation_peak' is not in"),
         ({"sel": ["torque=1"]}, "--sel 'torque=1' is invalid: expected AXIS=VALUE"),
-        ({"sel": ["mode=one"]}, "expected a number \\(SI\\) after '='"),
+        ({"sel": ["mode=one"]}, "expected a number \\(SI\\) or a number with a unit of '1'"),
         ({"x": "torque"}, "axis 'torque' is not a dimension of 'sun_rotation_peak'"),
         ({"x": "mode", "hue": "mode"}, "--x and --hue both name axis 'mode'"),
         ({"sel": ["sun_tpm_amount=0", "mode=1"]}, "has no axis with more than one value"),
@@ -119,6 +119,32 @@ def test_selection_takes_si_values():
     assert selection(_store(), "sun_rotation_peak", ["sun_tpm_amount=5e-5"]) == {
         "sun_tpm_amount": 5e-5
     }
+
+
+def test_selection_takes_unit_strings_in_the_axis_unit():
+    ds = _store()
+    ds["sun_tpm_amount"].attrs["units"] = "m"
+    assert selection(ds, "sun_rotation_peak", ["sun_tpm_amount=50 um"]) == {
+        "sun_tpm_amount": 5e-5
+    }
+    with pytest.raises(ReportError, match="a number with a unit of 'm'"):
+        selection(ds, "sun_rotation_peak", ["sun_tpm_amount=50 deg"])
+
+
+def test_an_input_speed_sweep_drawn_against_another_axis_is_its_peak():
+    """A time-domain sweep along input_speed drawn against the relief is the peak over
+    the sweep, not its first speed point (which is zero here)."""
+    amount = np.linspace(0, 1e-4, 3)
+    data = np.array([[0.0, 0.0, 0.0], [1.0, 3.0, 2.0], [4.0, 1.0, 0.5]]) * 1e-6
+    ds = xr.Dataset(
+        {"sun_rotation_rms": (("input_speed", "sun_tpm_amount"), data, {"units": "m"})},
+        coords={"input_speed": [100.0, 200.0, 300.0], "sun_tpm_amount": amount},
+        attrs={"method": "timedomain"},
+    )
+    fig = plot_variable(ds, "sun_rotation_rms", x="sun_tpm_amount")
+    (line,) = fig.axes[0].lines[:1]
+    drawn = np.asarray(line.get_ydata(), dtype=float)
+    np.testing.assert_allclose(drawn / drawn.max(), data.max(0) / data.max(0).max())
 
 
 def test_status_and_verify_of_a_folder_that_is_no_store(tmp_path):

@@ -8,13 +8,16 @@ import xarray as xr
 
 from survey.errors import ReportError
 
+from .display import si_value
 from .figures import plot_map, plot_response, plot_sweep
+from .sweeps import sweep_axis
 
 __all__ = ["plot_variable", "selection"]
 
 
 def selection(ds: xr.Dataset, variable: str, items: list[str]) -> dict[str, float]:
-    """{axis: value [SI]} of `items` "AXIS=VALUE"; ReportError naming a bad item."""
+    """{axis: value [SI]} of `items` "AXIS=VALUE", the value a number in SI or a number
+    with a unit ("15 um", "3000 rpm"); ReportError naming a bad item."""
     out = {}
     for item in items:
         axis, _, value = item.partition("=")
@@ -26,10 +29,19 @@ def selection(ds: xr.Dataset, variable: str, items: list[str]) -> dict[str, floa
         try:
             out[axis] = float(value)
         except ValueError:
-            raise ReportError(
-                f"--sel {item!r} is invalid: expected a number (SI) after '='"
-            ) from None
+            out[axis] = _with_unit(ds, item, axis, value)
     return out
+
+
+def _with_unit(ds: xr.Dataset, item: str, axis: str, value: str) -> float:
+    units = ds[axis].attrs.get("units", "1")
+    try:
+        return si_value(axis, value, units)
+    except ValueError:
+        raise ReportError(
+            f"--sel {item!r} is invalid: expected a number (SI) or a number with a unit "
+            f"of {units!r} after '='"
+        ) from None
 
 
 def _axes(da: xr.DataArray, variable: str, x, y, hue) -> str:
@@ -66,7 +78,7 @@ def plot_variable(ds: xr.Dataset, variable: str, x=None, y=None, hue=None, sel=(
     variable : the output to draw
     x, y, hue : the horizontal axis (default: the first axis of more than one value),
         a second axis for a contour map, an axis with one line per value
-    sel : "AXIS=VALUE" items fixing axes at their nearest value [SI]
+    sel : "AXIS=VALUE" items fixing axes at their nearest value (SI, or with a unit)
 
     Returns
     -------
@@ -84,14 +96,17 @@ def plot_variable(ds: xr.Dataset, variable: str, x=None, y=None, hue=None, sel=(
     da = ds[variable].sel(chosen, method="nearest") if chosen else ds[variable]
     x = _axes(da, variable, x, y, hue)
     keep = [d for d in (x, y, hue) if d]
-    if "mesh_frequency" in da.dims and "mesh_frequency" not in keep:
+    # a time-domain output runs along its speed sweep (mesh frequency or input speed)
+    sweep = sweep_axis(da) if ds.attrs.get("method") == "timedomain" else None
+    if sweep is not None and sweep not in keep:
         # a sweep output drawn against another axis is its peak over the sweep (a
         # dynamic Harris map), never the sweep's first point
         long_name = "peak over the sweep of " + da.attrs.get("long_name", variable)
-        da = da.max("mesh_frequency").assign_attrs(da.attrs, long_name=long_name)
+        label = f"peak {variable}"  # the figure's short name
+        da = da.max(sweep).assign_attrs(da.attrs, long_name=long_name, label=label)
     da = da.isel({d: 0 for d in da.dims if d not in keep})
     twin = f"perturbation_{variable}"
-    if variable.endswith("_rms") and twin in ds and x == "mesh_frequency":
+    if variable.endswith("_rms") and twin in ds and x == sweep:
         both = ds[[variable, twin]]
         both = both.sel(chosen, method="nearest") if chosen else both
         both = both.isel({d: 0 for d in both[variable].dims if d not in keep})
