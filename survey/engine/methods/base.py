@@ -15,18 +15,18 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..gears import PEAK_OUTPUTS, PerturbationSolution, modes
-from ..gears.kinematics import mesh_frequency, sun_torque
-from ..gears.matrices import lumped_model
-from ..gears.mesh_orders import available_orders, largest_unmodified, not_excited
-from ..gears.names import MESHES, RELIEF_PARAMETERS, SPEED_AXES, SYSTEM_AXIS
-from ..gears.relief_optimum import optimal_amounts
-from ..gears.schema import PARAMETERS, parameters_with_role
-from ..gears.static import MESH_ORDERS, STATIC_SAMPLES, static_summary, static_waveforms
-from ..gears.stiffness import mesh_stiffness
-from ..spec.duty import COMBINE, LOAD_CASE, RULE_TEXT, combine, combined_name
-from ..spec.sampling import SAMPLE
-from .outputs import Output, method_outputs, method_waveforms, store_values, with_dims
+from ...gears import PEAK_OUTPUTS, PerturbationSolution, modes
+from ...gears.kinematics import mesh_frequency, sun_torque
+from ...gears.matrices import lumped_model
+from ...gears.mesh_orders import available_orders, largest_unmodified, not_excited
+from ...gears.names import MESHES, RELIEF_PARAMETERS, SPEED_AXES, SYSTEM_AXIS
+from ...gears.relief_optimum import optimal_amounts
+from ...gears.schema import PARAMETERS, parameters_with_role
+from ...gears.static import MESH_ORDERS, STATIC_SAMPLES, static_summary, static_waveforms
+from ...gears.stiffness import mesh_stiffness
+from ...spec.duty import COMBINE, LOAD_CASE, RULE_TEXT, combine, combined_name
+from ...spec.sampling import SAMPLE
+from ..outputs import Output, method_outputs, method_waveforms, store_values, with_dims
 
 __all__ = [
     "METHODS",
@@ -587,7 +587,7 @@ class TimeDomainMethod(Method):
 
     def _sweep(self, spec, system, method_values, arrays):
         # numba compiles on import: only time-domain surveys pay for it
-        from ..gears.timedomain import TimeDomainModel, sweep_outputs
+        from ...gears.timedomain import TimeDomainModel, sweep_outputs
 
         driven, held = method_values["input_member"], method_values["fixed_member"]
         axis = next((a for a in SPEED_AXES if a in arrays), None)
