@@ -13,8 +13,9 @@ import zarr
 from engine_helpers import assert_same_store, run_here, write
 
 from survey.cli import main
-from survey.engine import methods
 from survey.engine.methods import POINT_FAILED
+from survey.engine.methods.perturbation import PerturbationMethod
+from survey.engine.methods.timedomain import TimeDomainMethod
 from survey.engine.run import run_survey
 
 PERTURBATION = """\
@@ -40,7 +41,7 @@ def perturbation(tmp_path, name, stop=140, num=141, starts='["28 deg", "30 deg"]
 def counted(monkeypatch):
     """Points each method evaluates in this process: {method name: points}."""
     seen = {}
-    for cls in (methods.PerturbationMethod, methods.TimeDomainMethod):
+    for cls in (PerturbationMethod, TimeDomainMethod):
         original = cls.compute_group
 
         def compute_group(self, spec, system, method_values, arrays, original=original):
