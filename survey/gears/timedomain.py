@@ -287,21 +287,20 @@ class Record:
         return 2.0 / self.samples * np.hypot(self.harmonics[..., 0], self.harmonics[..., 1])
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SweepResult:
-    """Per mesh frequency: mean and RMS (mean removed) of every coordinate [m],
-    contact loss fractions [1], whether the point is valid, the mesh and bearing
-    statistics of the recorded cycles and the static reference forces.
+    """Per mesh frequency: RMS (mean removed) of every coordinate [m], contact loss
+    fractions [1], whether the point is valid, the mesh and bearing statistics of the
+    recorded cycles and the static reference mesh forces; built with keywords.
 
     mesh_force_peak, mesh_force_rms, dte_peak_to_peak : (F, meshes) [N, N, m]
     bearing_load_peak, bearing_load_mean : (F, planets) [N]
     orders : (F, 1 + meshes, MESH_ORDERS) sun rotation then mesh deflections [m]
     static_mesh_force : (positions, meshes) static mesh forces at the kernel's
-        table phases [N]; static_bearing_load : (positions, planets) [N]
+        table phases [N] (the reference of the dynamic factor)
     """
 
     frequency: np.ndarray
-    mean: np.ndarray
     rms: np.ndarray
     contact_loss: np.ndarray
     pair_contact_loss: np.ndarray
@@ -315,7 +314,6 @@ class SweepResult:
     orders: np.ndarray
     cycles_used: np.ndarray
     static_mesh_force: np.ndarray
-    static_bearing_load: np.ndarray
     end_state: np.ndarray | None = None  # (x, v) after the last point [m, m/s]
     history: dict | None = None  # waveforms of the recorded cycles (TimeDomainModel.waveforms)
 
@@ -528,24 +526,20 @@ class TimeDomainModel:
             return np.full((f, *shape), np.nan)
 
         out = SweepResult(
-            frequencies,
-            nan(n),
-            nan(n),
-            nan(),
-            nan(),
-            np.zeros(f, dtype=bool),
-            self.labels,
-            nan(meshes),
-            nan(meshes),
-            nan(meshes),
-            nan(planets),
-            nan(planets),
-            nan(1 + meshes, MESH_ORDERS),
-            np.zeros(f, dtype=np.int64),
-            mesh_forces(self.tables, self.static_states()),
-            self.model.planet_bearing_loads(
-                self.static_states(), self.system.planet_bearing_stiffness
-            ),
+            frequency=frequencies,
+            rms=nan(n),
+            contact_loss=nan(),
+            pair_contact_loss=nan(),
+            ok=np.zeros(f, dtype=bool),
+            labels=self.labels,
+            mesh_force_peak=nan(meshes),
+            mesh_force_rms=nan(meshes),
+            dte_peak_to_peak=nan(meshes),
+            bearing_load_peak=nan(planets),
+            bearing_load_mean=nan(planets),
+            orders=nan(1 + meshes, MESH_ORDERS),
+            cycles_used=np.zeros(f, dtype=np.int64),
+            static_mesh_force=mesh_forces(self.tables, self.static_states()),
         )
         recorded = record_cycles * self.steps
         if history:
@@ -596,8 +590,7 @@ def _store(out: SweepResult, i: int, record: Record) -> None:
     """Fill point i of `out` from the record of its recorded cycles."""
     samples = record.samples
     out.ok[i] = True
-    out.mean[i] = record.sums / samples
-    out.rms[i] = np.sqrt(np.maximum(record.squares / samples - out.mean[i] ** 2, 0.0))
+    out.rms[i] = record.rms()
     out.contact_loss[i], out.pair_contact_loss[i] = record.losses / samples
     stats = record.mesh_stats
     out.mesh_force_peak[i] = stats[:, 0]
