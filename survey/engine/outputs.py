@@ -21,8 +21,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from ..gears import MODE_TYPES
+from ..gears import MODE_TYPES, PEAK_OUTPUTS
 from ..gears.names import MESH_LABELS, MESHES
+from ..gears.schema import PARAMETERS
 
 __all__ = [
     "DUTY_RULES",
@@ -31,6 +32,7 @@ __all__ = [
     "duty_rules",
     "method_waveforms",
     "method_outputs",
+    "optimum_outputs",
     "output_display_unit",
     "store_values",
     "with_dims",
@@ -390,6 +392,43 @@ DUTY_RULES = duty_rules()
 # Outputs derived from a declared one by a prefix: the duty-cycle combination and the
 # exact relief optimum (their unit and display unit are the declared output's).
 _DERIVED_PREFIXES = ("duty_", "optimal_", "unmodified_")
+
+
+def optimum_outputs(objective: str, optimised: tuple[str, ...]) -> tuple[Output, ...]:
+    """The outputs of an exact relief optimum (method perturbation with `optimise`):
+    whether `objective` is excited, the optimal amount of each of `optimised`, and
+    each peak output at the optimum (`optimal_<peak>`) and with the optimised amounts
+    0 (`unmodified_<peak>`), in the peak's units."""
+    found = [
+        Output(
+            "excited",
+            "1",
+            f"1 where {objective} is excited, 0 where it is below 1e-6 of the "
+            "gear's largest unmodified value (rotational modes, mesh orders 1-5) at "
+            "zero relief and at both bounds: no optimum (optimal amounts NaN)",
+        )
+    ]
+    for name in optimised:
+        found.append(
+            Output(
+                f"optimal_{name}",
+                PARAMETERS[name].unit,
+                f"{PARAMETERS[name].description} minimising {objective} "
+                "(exact, perturbation solution)",
+            )
+        )
+    zero = ", ".join(optimised)
+    for name in PEAK_OUTPUTS:
+        peak = OUTPUTS[name]
+        found.append(Output(f"optimal_{name}", peak.units, f"{peak.long_name}, optimal relief"))
+        found.append(
+            Output(
+                f"unmodified_{name}",
+                peak.units,
+                f"{peak.long_name}, no relief on the optimised meshes ({zero} = 0)",
+            )
+        )
+    return tuple(found)
 
 
 def output_display_unit(name: str) -> tuple[str, str] | None:

@@ -11,7 +11,7 @@ from ...gears.mesh_orders import available_orders, largest_unmodified, not_excit
 from ...gears.names import RELIEF_PARAMETERS
 from ...gears.relief_optimum import optimal_amounts
 from ...gears.schema import PARAMETERS
-from ..outputs import Output, method_outputs
+from ..outputs import method_outputs, optimum_outputs
 from .base import Method, settings, vectorised
 
 __all__ = ["PerturbationMethod"]
@@ -46,42 +46,6 @@ def _check_mesh_order(spec) -> None:
                     f"1 to {last}, the last harmonic of the Fourier stiffness table of "
                     f"system {name!r}"
                 )
-
-
-def _optimum_outputs(spec, by_name: dict) -> list[Output]:
-    """The outputs of `optimise`: whether the objective is excited, the optimal
-    amounts and every peak at the optimum and without relief on the optimised meshes."""
-    found = [
-        Output(
-            "excited",
-            "1",
-            f"1 where {spec.objective} is excited, 0 where it is below 1e-6 of the "
-            "gear's largest unmodified value (rotational modes, mesh orders 1-5) at "
-            "zero relief and at both bounds: no optimum (optimal amounts NaN)",
-        )
-    ]
-    for name in spec.optimise:
-        found.append(
-            Output(
-                f"optimal_{name}",
-                "m",
-                f"{PARAMETERS[name].description} minimising {spec.objective} "
-                "(exact, perturbation solution)",
-            )
-        )
-    for name in PEAK_OUTPUTS:
-        long_name = by_name[name].long_name
-        found.append(Output(f"optimal_{name}", "m", f"{long_name}, optimal relief"))
-        found.append(
-            Output(
-                f"unmodified_{name}",
-                "m",
-                f"{long_name}, no relief on the optimised meshes ("
-                + ", ".join(spec.optimise)
-                + " = 0)",
-            )
-        )
-    return found
 
 
 def _optimum(spec, system, solution, damping, relief: dict) -> dict:
@@ -144,9 +108,9 @@ class PerturbationMethod(Method):
         """Every peak and mesh force; with `optimise` the resonance and the optimum."""
         if not spec.optimise:
             return self.outputs
-        by_name = {o.name: o for o in self.outputs}
         kept = ("natural_frequency", "resonant_mesh_frequency", "phasing_cancelled")
-        return tuple([by_name[n] for n in kept] + _optimum_outputs(spec, by_name))
+        by_name = {o.name: o for o in self.outputs}
+        return tuple(by_name[n] for n in kept) + optimum_outputs(spec.objective, spec.optimise)
 
     def compute_group(self, spec, system, method_values, arrays):
         solution = PerturbationSolution(
