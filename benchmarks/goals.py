@@ -34,11 +34,11 @@ import numpy as np  # noqa: E402
 from _engine import OVERHEAD_SPEC, TINY_SPEC, OtherLoad, survey_run  # noqa: E402
 from _results import markdown_table, write_section  # noqa: E402
 from engine_overhead import KERNEL, kernel_step, summed_over_blocks  # noqa: E402
-from survey.spec.model import parse_spec  # noqa: E402
 from worker_scaling import timedomain_spec  # noqa: E402
 
 from survey.engine.blocks import plan_blocks  # noqa: E402
 from survey.engine.methods import METHODS  # noqa: E402
+from survey.spec.model import parse_spec  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 QUICKSTART = REPO / "pipelines" / "quickstart.toml"
