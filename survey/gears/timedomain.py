@@ -52,27 +52,45 @@ STEADY_CYCLES = 3
 BLOW_UP = 1e-2  # m: a deflection this large means the integration diverged
 # Compiled once per machine (cache); without the GIL so that threads run in parallel.
 _jit = numba.njit(cache=True, nogil=True)
+# The kernel's named steps: numba compiles a plain njit function apart and calls it (a
+# third slower here), so these are inlined into their caller by numba itself.
+_jit_inline = numba.njit(cache=True, nogil=True, inline="always")
+
+
+@_jit_inline
+def _mesh_contact(x, i, phase, bmat, kb, hb):
+    """Mesh i at table phase `phase`: its deflection delta = b . x [m], the force
+    sum_b k_b max(delta - h_b, 0) along its line of action [N] (Eqs. 4-5), and how many
+    of its pairs are within their contact interval (k_b > 0) and how many of those touch.
+    """
+    d = 0.0
+    for k in range(bmat.shape[1]):
+        d += bmat[i, k] * x[k]
+    force = 0.0
+    present = 0
+    touching = 0
+    for j in range(kb.shape[2]):
+        stiffness = kb[i, phase, j]
+        if stiffness > 0.0:
+            present += 1
+            stretch = d - hb[i, phase, j]
+            if stretch > 0.0:
+                touching += 1
+                force += stiffness * stretch
+    return d, force, present, touching
 
 
 @_jit
 def _mesh_forces(x, phase, bmat, kb, hb, out):
-    """Total force along each mesh's line of action at table phase `phase`."""
+    """Total force along each mesh's line of action at table phase `phase` [N]."""
     for i in range(bmat.shape[0]):
-        d = 0.0
-        for k in range(bmat.shape[1]):
-            d += bmat[i, k] * x[k]
-        s = 0.0
-        for j in range(kb.shape[2]):
-            stiffness = kb[i, phase, j]
-            if stiffness > 0.0:
-                stretch = d - hb[i, phase, j]
-                if stretch > 0.0:
-                    s += stiffness * stretch
-        out[i] = s
+        out[i] = _mesh_contact(x, i, phase, bmat, kb, hb)[1]
 
 
 @_jit
 def _acceleration(x, v, phase, minv, cmat, kmat, force, bmat, kb, hb, g, out):
+    """x'' = M^-1 (F - (C + Omega_c G) x' - (K_b - Omega_c^2 K_Omega) x - sum over meshes
+    of the mesh force along its vector b) (Eq. 1 with the pair forces of Eqs. 4-5)."""
     _mesh_forces(x, phase, bmat, kb, hb, g)
     n = x.shape[0]
     for k in range(n):
@@ -84,48 +102,30 @@ def _acceleration(x, v, phase, minv, cmat, kmat, force, bmat, kb, hb, g, out):
         out[k] = f * minv[k]
 
 
-@_jit
-def _observe(x, phase, row, bmat, kb, hb, bearings, kp, wave, sun, mesh_stats, loads, harmonics):
-    """Record one full step at table phase `phase` (row `row` of the order table).
+@_jit_inline
+def _add_mesh_stats(stats, i, force, d):
+    """Mesh i's running force max, sum and sum of squares [N, N, N^2] and deflection
+    min and max [m] (row i of `stats`, (meshes, 5))."""
+    stats[i, 0] = max(stats[i, 0], force)
+    stats[i, 1] += force
+    stats[i, 2] += force * force
+    stats[i, 3] = min(stats[i, 3], d)
+    stats[i, 4] = max(stats[i, 4], d)
 
-    mesh_stats (meshes, 5): force max, sum, sum of squares [N, N, N^2], deflection
-    min, max [m]; loads (planets, 2): bearing load max and sum [N]; harmonics
-    (1 + meshes, orders, 2): cosine and sine sums of sun rotation and mesh deflections.
-    Returns (any mesh fully out of contact, any pair within its contact interval out).
-    """
-    mesh_lost = False
-    pair_lost = False
-    n_orders = wave.shape[1]
-    for i in range(bmat.shape[0]):
-        d = 0.0
-        for k in range(bmat.shape[1]):
-            d += bmat[i, k] * x[k]
-        force = 0.0
-        touching = 0
-        present = 0
-        for j in range(kb.shape[2]):
-            stiffness = kb[i, phase, j]
-            if stiffness > 0.0:
-                present += 1
-                stretch = d - hb[i, phase, j]
-                if stretch > 0.0:
-                    touching += 1
-                    force += stiffness * stretch
-                else:
-                    pair_lost = True
-        if present > 0 and touching == 0:
-            mesh_lost = True
-        mesh_stats[i, 0] = max(mesh_stats[i, 0], force)
-        mesh_stats[i, 1] += force
-        mesh_stats[i, 2] += force * force
-        mesh_stats[i, 3] = min(mesh_stats[i, 3], d)
-        mesh_stats[i, 4] = max(mesh_stats[i, 4], d)
-        for m in range(n_orders):
-            harmonics[1 + i, m, 0] += d * wave[row, m, 0]
-            harmonics[1 + i, m, 1] += d * wave[row, m, 1]
-    for m in range(n_orders):
-        harmonics[0, m, 0] += x[sun] * wave[row, m, 0]
-        harmonics[0, m, 1] += x[sun] * wave[row, m, 1]
+
+@_jit_inline
+def _add_orders(harmonics, slot, y, wave, row):
+    """Cosine and sine sums of y at the mesh orders of order-table row `row`
+    (harmonics[slot], (orders, 2)): y cos(2 pi l t), y sin(2 pi l t)."""
+    for m in range(wave.shape[1]):
+        harmonics[slot, m, 0] += y * wave[row, m, 0]
+        harmonics[slot, m, 1] += y * wave[row, m, 1]
+
+
+@_jit_inline
+def _add_bearing_loads(x, bearings, kp, loads):
+    """Each planet bearing's load k_p sqrt(radial^2 + tangential^2) [N] into its running
+    max and sum (loads (planets, 2)); bearings: radial then tangential vectors (2 planets, n)."""
     planets = loads.shape[0]
     for p in range(planets):
         radial = 0.0
@@ -136,6 +136,39 @@ def _observe(x, phase, row, bmat, kb, hb, bearings, kp, wave, sun, mesh_stats, l
         load = kp * math.sqrt(radial * radial + tangential * tangential)
         loads[p, 0] = max(loads[p, 0], load)
         loads[p, 1] += load
+
+
+@_jit_inline
+def _observe(x, phase, row, bmat, kb, hb, bearings, kp, wave, sun, mesh_stats, loads, harmonics):
+    """Record one full step at table phase `phase` (row `row` of the order table).
+
+    Parameters
+    ----------
+    x : (n,) state after the full step [m]
+    phase, row : its contact-table phase and order-table row
+    bmat, kb, hb : mesh vectors, pair stiffness [N/m] and relief [m] tables
+    bearings, kp : planet bearing vectors (2 planets, n) and stiffness [N/m]
+    wave, sun : order table (steps, orders, 2) and the sun rotation's index
+    mesh_stats : (meshes, 5) force max, sum, sum of squares [N, N, N^2], deflection
+        min, max [m]
+    loads : (planets, 2) bearing load max and sum [N]
+    harmonics : (1 + meshes, orders, 2) cosine and sine sums of sun rotation and
+        mesh deflections
+
+    Returns
+    -------
+    (any mesh fully out of contact, any pair within its contact interval out)
+    """
+    mesh_lost = False
+    pair_lost = False
+    for i in range(bmat.shape[0]):
+        d, force, present, touching = _mesh_contact(x, i, phase, bmat, kb, hb)
+        pair_lost |= touching < present
+        mesh_lost |= present > 0 and touching == 0
+        _add_mesh_stats(mesh_stats, i, force, d)
+        _add_orders(harmonics, 1 + i, d, wave, row)
+    _add_orders(harmonics, 0, x[sun], wave, row)
+    _add_bearing_loads(x, bearings, kp, loads)
     return mesh_lost, pair_lost
 
 
@@ -161,6 +194,45 @@ def _rk4_step(x, v, dt, rows, minv, cmat, kmat, force, bmat, kb, hb, g, a, xs, v
     for k in range(x.shape[0]):
         x[k] += dt / 6.0 * (v[k] + 2.0 * vs[0, k] + 2.0 * vs[1, k] + vs[2, k])
         v[k] += dt / 6.0 * (a[0, k] + 2.0 * a[1, k] + 2.0 * a[2, k] + a[3, k])
+
+
+@_jit_inline
+def _bounded(x):
+    """Whether every coordinate is finite and below BLOW_UP [m]."""
+    for k in range(x.shape[0]):
+        if not (abs(x[k]) < BLOW_UP):
+            return False
+    return True
+
+
+@_jit_inline
+def _keep_state(x, v, trajectory, row):
+    """Row `row` of the trajectory: (x, v) [m, m/s]."""
+    n = x.shape[0]
+    for k in range(n):
+        trajectory[row, k] = x[k]
+        trajectory[row, n + k] = v[k]
+
+
+@_jit_inline
+def _record(x, s, steps, bmat, kb, hb, observer, sums, squares, losses, stats):
+    """Add the state after full step s to the per-coordinate sums and squares, count a
+    step with a mesh / a pair out of contact, and `_observe` it at the step's end phase
+    (table phase 2 (s + 1), order row s + 1, both wrapping at the cycle's end).
+    stats: (mesh_stats, loads, harmonics)."""
+    for k in range(x.shape[0]):
+        sums[k] += x[k]
+        squares[k] += x[k] * x[k]
+    bearings, kp, wave, sun = observer
+    mesh_stats, loads, harmonics = stats
+    mesh_lost, pair_lost = _observe(
+        x, (2 * s + 2) % (2 * steps), (s + 1) % steps, bmat, kb, hb,
+        bearings, kp, wave, sun, mesh_stats, loads, harmonics,
+    )  # fmt: skip
+    if mesh_lost:
+        losses[0] += 1.0
+    if pair_lost:
+        losses[1] += 1.0
 
 
 @_jit
@@ -190,63 +262,50 @@ def _rk4_cycles(
     harmonics,
     trajectory,
 ):
-    """Advance (x, v) in place by `cycles` mesh cycles of `steps` RK4 steps each.
+    """Advance (x, v) in place by `cycles` mesh cycles of `steps` RK4 steps each (Eq. 1).
 
-    Full step s runs the sub-steps offsets[s] .. offsets[s+1] - 1 of the schedule
-    (StepSchedule: lengths `fractions` x h, stage table rows `rows`); kb, hb are
-    the tables at the schedule's rows, the first 2 steps of them at j / (2 steps).
-    From cycle `record_from` on, accumulate at every full step per-coordinate sums
-    and squares, count steps with a mesh / a pair out of contact, and the mesh,
-    bearing and mesh-order statistics of `_observe` (observer: bearing vectors
-    (2 planets, n), planet bearing stiffness [N/m], order table (steps, orders, 2),
-    sun rotation index), each at the full step's phase.
-    `trajectory` (cycles * steps, 2n) receives every state if it has rows.
-    Returns False if the state stopped being finite or exceeded BLOW_UP.
+    Parameters
+    ----------
+    x, v : (n,) state [m, m/s], updated in place
+    h : full step [s], one mesh cycle / steps
+    minv, cmat, kmat, force : M^-1 [1/kg], C + Omega_c G [N s/m], K_b - Omega_c^2
+        K_Omega [N/m] and the external force F [N]
+    bmat, kb, hb : mesh vectors and the pair stiffness [N/m] and relief [m] tables at the
+        schedule's rows, the first 2 steps of them at j / (2 steps)
+    offsets, fractions, rows : the step schedule (survey.gears.steps.StepSchedule): full
+        step s runs the sub-steps offsets[s] .. offsets[s+1] - 1, of lengths fractions
+        x h, with stage table rows `rows`
+    record_from : the first recorded cycle
+    observer : bearing vectors (2 planets, n), planet bearing stiffness [N/m], order
+        table (steps, orders, 2), sun rotation index (see `_observe`)
+    sums, squares, losses, mesh_stats, loads, harmonics : the statistics accumulated at
+        every full step from cycle `record_from` on (`_record`)
+    trajectory : (cycles * steps, 2n) receives every state if it has rows
+
+    Returns
+    -------
+    False if the state stopped being finite or exceeded BLOW_UP, else True.
     """
     n = x.shape[0]
-    samples = 2 * steps
     g = np.empty(bmat.shape[0])
     a = np.empty((4, n))
     xs, vs = np.empty((3, n)), np.empty((3, n))
+    stats = (mesh_stats, loads, harmonics)
     row = 0
     for cycle in range(cycles):
         for s in range(steps):
-            for q in range(offsets[s], offsets[s + 1]):
+            for q in range(offsets[s], offsets[s + 1]):  # full step s: its sub-steps
                 _rk4_step(
                     x, v, fractions[q] * h, rows[q], minv, cmat, kmat, force, bmat, kb, hb,
                     g, a, xs, vs,
                 )  # fmt: skip
-            for k in range(n):
-                if not (abs(x[k]) < BLOW_UP):
-                    return False
+            if not _bounded(x):
+                return False
             if trajectory.shape[0] > 0:
-                for k in range(n):
-                    trajectory[row, k] = x[k]
-                    trajectory[row, n + k] = v[k]
+                _keep_state(x, v, trajectory, row)
                 row += 1
             if cycle >= record_from:
-                for k in range(n):
-                    sums[k] += x[k]
-                    squares[k] += x[k] * x[k]
-                mesh_lost, pair_lost = _observe(
-                    x,
-                    (2 * s + 2) % samples,
-                    (s + 1) % steps,
-                    bmat,
-                    kb,
-                    hb,
-                    observer[0],
-                    observer[1],
-                    observer[2],
-                    observer[3],
-                    mesh_stats,
-                    loads,
-                    harmonics,
-                )
-                if mesh_lost:
-                    losses[0] += 1.0
-                if pair_lost:
-                    losses[1] += 1.0
+                _record(x, s, steps, bmat, kb, hb, observer, sums, squares, losses, stats)
     return True
 
 
