@@ -356,7 +356,7 @@ class SweepResult:
     bearing_load_peak, bearing_load_mean : (F, planets) [N]
     orders : (F, 1 + meshes, MESH_ORDERS) sun rotation then mesh deflections [m]
     static_mesh_force : (positions, meshes) static mesh forces at the kernel's
-        table phases [N]; static_bearing_load : (positions, planets) [N]
+        table phases [N]
     """
 
     frequency: np.ndarray
@@ -374,7 +374,6 @@ class SweepResult:
     orders: np.ndarray
     cycles_used: np.ndarray
     static_mesh_force: np.ndarray
-    static_bearing_load: np.ndarray
     end_state: np.ndarray | None = None  # (x, v) after the last point [m, m/s]
     history: dict | None = None  # waveforms of the recorded cycles (TimeDomainModel.waveforms)
 
@@ -567,19 +566,53 @@ class TimeDomainModel:
         steady_tolerance: float = 0.0,
         on_point=None,
     ) -> SweepResult:
-        """Run the mesh frequencies [Hz] in the order given (slow sweep); with
-        `history` the waveforms of the recorded cycles too (`SweepResult.history`).
+        """Run the mesh frequencies in the order given (slow sweep).
 
-        state: (x, v) [m, m/s] to start from, the end state of the sweep's previous
-        segment (default, or where not finite: the static equilibrium); the result's
-        end_state continues the sweep exactly.
-        steady_tolerance: 0 integrates `cycles` at every point; > 0 stops settling a
-        point once steady (`settle`) and records the next `record_cycles`, so that
-        `cycles` is an upper bound and `cycles_used` says what was integrated. A point
-        that never settles is integrated exactly as with fixed cycles.
-        on_point: called with no argument after each frequency (progress).
+        Parameters
+        ----------
+        frequencies : mesh frequencies [Hz], each point starting from the previous
+            point's end state
+        cycles, record_cycles : mesh cycles integrated per point and the last of them
+            recorded
+        history : also keep the waveforms of the recorded cycles (`SweepResult.history`)
+        state : (x, v) [m, m/s] to start from, the end state of the sweep's previous
+            segment (default, or where not finite: the static equilibrium); the
+            result's end_state continues the sweep exactly
+        steady_tolerance : 0 integrates `cycles` at every point; > 0 stops settling a
+            point once steady (`settle`) and records the next `record_cycles`, so that
+            `cycles` is an upper bound and `cycles_used` says what was integrated. A
+            point that never settles is integrated exactly as with fixed cycles.
+        on_point : called with no argument after each frequency (progress)
+
+        Returns
+        -------
+        SweepResult, NaN at a point that diverged (the next one restarts from statics).
         """
         frequencies = np.asarray(frequencies, dtype=float)
+        out = self._unfilled(frequencies, record_cycles * self.steps if history else None)
+        x, v = self._start(state)
+        for i, frequency in enumerate(frequencies):
+            if i and on_point is not None:  # point i - 1 is done (also one that diverged)
+                on_point()
+            good, out.cycles_used[i], record, path = self._point(
+                frequency, cycles, record_cycles, x, v, steady_tolerance, history
+            )
+            if not good:  # diverged: report NaN, restart the next point from statics
+                x, v = self._start(None)
+                continue
+            _store(out, i, record)
+            if history:
+                recorded = path[-record_cycles * self.steps :]
+                for name, wave in self.waveforms(recorded, frequency).items():
+                    out.history[name][i] = wave
+        if frequencies.size and on_point is not None:
+            on_point()
+        out.end_state = np.concatenate([x, v])
+        return out
+
+    def _unfilled(self, frequencies: np.ndarray, recorded: int | None) -> SweepResult:
+        """A SweepResult of NaN at every frequency, not ok, no cycle used, with the
+        static mesh forces; unless `recorded` is None, a NaN history of that many steps."""
         n, f = len(self.labels), frequencies.size
         meshes, planets = self.tables.stiffness.shape[0], self.model.sun_mesh.shape[0]
 
@@ -587,27 +620,23 @@ class TimeDomainModel:
             return np.full((f, *shape), np.nan)
 
         out = SweepResult(
-            frequencies,
-            nan(n),
-            nan(n),
-            nan(),
-            nan(),
-            np.zeros(f, dtype=bool),
-            self.labels,
-            nan(meshes),
-            nan(meshes),
-            nan(meshes),
-            nan(planets),
-            nan(planets),
-            nan(1 + meshes, MESH_ORDERS),
-            np.zeros(f, dtype=np.int64),
-            mesh_forces(self.tables, self.static_states()),
-            self.model.planet_bearing_loads(
-                self.static_states(), self.system.planet_bearing_stiffness
-            ),
+            frequency=frequencies,
+            mean=nan(n),
+            rms=nan(n),
+            contact_loss=nan(),
+            pair_contact_loss=nan(),
+            ok=np.zeros(f, dtype=bool),
+            labels=self.labels,
+            mesh_force_peak=nan(meshes),
+            mesh_force_rms=nan(meshes),
+            dte_peak_to_peak=nan(meshes),
+            bearing_load_peak=nan(planets),
+            bearing_load_mean=nan(planets),
+            orders=nan(1 + meshes, MESH_ORDERS),
+            cycles_used=np.zeros(f, dtype=np.int64),
+            static_mesh_force=mesh_forces(self.tables, self.static_states()),
         )
-        recorded = record_cycles * self.steps
-        if history:
+        if recorded is not None:
             out.history = {
                 "time": nan(recorded),
                 "sun_rotation": nan(recorded),
@@ -615,40 +644,35 @@ class TimeDomainModel:
                 "mesh_force": nan(meshes, recorded),
                 "bearing_load": nan(planets, recorded),
             }
-        x, v = self.static_state(), np.zeros(n)
-        if state is not None and np.all(np.isfinite(state[: 2 * n])):
-            x, v = np.array(state[:n], dtype=float), np.array(state[n : 2 * n], dtype=float)
-        for i, frequency in enumerate(frequencies):
-            if i and on_point is not None:  # point i - 1 is done (also one that diverged)
-                on_point()
-            settled, good, remaining = 0, True, cycles
-            if steady_tolerance > 0:
-                good, settled = self.settle(
-                    frequency, cycles - record_cycles, x, v, steady_tolerance
-                )
-                remaining = record_cycles
-            out.cycles_used[i] = settled  # where it diverged: the cycles attempted
-            if good:
-                good, record, path = self.integrate(
-                    frequency,
-                    remaining,
-                    x,
-                    v,
-                    record_from=remaining - record_cycles,
-                    trajectory=history,
-                )
-                out.cycles_used[i] += remaining
-            if not good:  # diverged: report NaN, restart the next point from statics
-                x, v = self.static_state(), np.zeros(n)
-                continue
-            _store(out, i, record)
-            if history:
-                for name, wave in self.waveforms(path[-recorded:], frequency).items():
-                    out.history[name][i] = wave
-        if f and on_point is not None:
-            on_point()
-        out.end_state = np.concatenate([x, v])
         return out
+
+    def _start(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """(x, v) [m, m/s] to start from: `state` (x then v) where given and finite,
+        else the static equilibrium at rest."""
+        n = len(self.labels)
+        if state is not None and np.all(np.isfinite(state[: 2 * n])):
+            return np.array(state[:n], dtype=float), np.array(state[n : 2 * n], dtype=float)
+        return self.static_state(), np.zeros(n)
+
+    def _point(self, frequency, cycles, record_cycles, x, v, steady_tolerance, history):
+        """One sweep point from (x, v), updated in place: settle it (where
+        `steady_tolerance` > 0, at most cycles - record_cycles) and integrate the rest,
+        recording the last `record_cycles`.
+
+        Returns (ok, cycles integrated (where it diverged: the cycles attempted), Record
+        of the recorded cycles, trajectory of the last integration or None); the Record
+        is None where settling diverged.
+        """
+        settled, good, remaining = 0, True, cycles
+        if steady_tolerance > 0:
+            good, settled = self.settle(frequency, cycles - record_cycles, x, v, steady_tolerance)
+            remaining = record_cycles
+        if not good:
+            return False, settled, None, None
+        good, record, path = self.integrate(
+            frequency, remaining, x, v, record_from=remaining - record_cycles, trajectory=history
+        )
+        return good, settled + remaining, record, path
 
 
 def _store(out: SweepResult, i: int, record: Record) -> None:
