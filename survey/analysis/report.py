@@ -187,63 +187,79 @@ def _suffix(part, selection) -> str:
     return "".join(f"_{d}{part[d].values}" for d in selection)
 
 
+def _layout(ds, variable) -> tuple[str, list[str], str] | None:
+    """How `variable` is drawn: (kind, the axes each figure keeps, what it shows), kind
+    one of "sensitivity" (sampled rows), "sweep" (a time-domain sweep), "map" (two long
+    numeric axes) and "response"; None without a numeric axis to draw along."""
+    da = ds[variable]
+    if SAMPLE in da.dims:
+        return "sensitivity", [SAMPLE], f"global sensitivity of {variable}"
+    axis = sweep_axis(da) if ds.attrs.get("method") == "timedomain" else None
+    if axis is not None:
+        hue = next((d for d in da.dims if d != axis and da.sizes[d] <= _MAX_LINES), None)
+        twin = " (time domain and perturbation)" if f"perturbation_{variable}" in ds else ""
+        what = f"{variable} against {axis.replace('_', ' ')}{twin}"
+        return "sweep", [axis] + ([hue] if hue else []), what
+    x, hue, map_axes = _plot_axes(da)
+    if map_axes:
+        return "map", map_axes, f"map of {variable} over {' and '.join(map_axes)}, minimum starred"
+    if x is None:
+        return None
+    what = f"{variable} against {x}" + (f", one line per {hue}" if hue else "")
+    return "response", [x] + ([hue] if hue else []), what
+
+
+def _figure(ds, variable, kind, keep, selection, part):
+    """(figure, file name) of the facet `part` (at `selection`) of a `_layout`."""
+    suffix = _suffix(part, selection)
+    hue = keep[1] if len(keep) > 1 else None
+    if kind == "sensitivity":
+        indices = global_sensitivity(ds.isel(selection), variable)
+        return plot_sensitivity(indices), f"{variable}_sensitivity{suffix}.png"
+    if kind == "sweep":
+        twin = f"perturbation_{variable}"
+        subset = ds[[variable, twin]] if twin in ds else ds[[variable]]
+        fig = plot_sweep(subset.isel(selection), variable, hue)
+    elif kind == "map":
+        fig = plot_map(part, *keep)
+    else:
+        fig = plot_response(part, keep[0], hue)
+    return fig, f"{variable}{suffix}.png"
+
+
+def _caption(fig, ds, what, title) -> None:
+    """What is drawn, then where (`title`); a partial store's note above."""
+    heading = textwrap.fill(what, 64, break_long_words=False)
+    fig.axes[0].set_title(f"{heading}\n{title}", fontsize="small")
+    if "partial" in ds.attrs:  # never let a figure of a subset pass for the whole
+        fig.suptitle(ds.attrs["partial"], color="tab:red")
+
+
+def _not_drawn(da, variable, left) -> tuple[str, str, str]:
+    """The entry listing the combinations beyond _MAX_FIGURES (no file, no title)."""
+    listed = "; ".join(
+        ", ".join(_value_text(da[d].isel({d: i})) for d, i in sel.items()) for sel in left
+    )
+    return ("", f"{variable}: {len(left)} more combinations not drawn: {listed}", "")
+
+
 def _draw(ds, variable, out: Path) -> list[tuple[str, str, str]]:
     """The figures of one variable: every combination of the axes not drawn gets its
     own figure, titled with its values."""
-    da = ds[variable]
-    method = ds.attrs.get("method")
-    map_axes = None
-    if SAMPLE in da.dims:
-        keep, what = [SAMPLE], f"global sensitivity of {variable}"
-    elif method == "timedomain" and sweep_axis(da) is not None:
-        axis = sweep_axis(da)
-        others = [d for d in da.dims if d != axis]
-        hue = next((d for d in others if da.sizes[d] <= _MAX_LINES), None)
-        keep = [axis] + ([hue] if hue else [])
-        what = f"{variable} against {axis.replace('_', ' ')}" + (
-            " (time domain and perturbation)" if f"perturbation_{variable}" in ds else ""
-        )
-    else:
-        x, hue, map_axes = _plot_axes(da)
-        if map_axes:
-            keep, what = (
-                map_axes,
-                f"map of {variable} over {' and '.join(map_axes)}, minimum starred",
-            )
-        elif x is None:
-            return []
-        else:
-            keep = [x] + ([hue] if hue else [])
-            what = f"{variable} against {x}" + (f", one line per {hue}" if hue else "")
-    facets, left = _facets(da, keep)
+    layout = _layout(ds, variable)
+    if layout is None:
+        return []
+    kind, keep, what = layout
+    facets, left = _facets(ds[variable], keep)
     made = []
     for selection, part in facets:
-        suffix = _suffix(part, selection)
-        if SAMPLE in da.dims:
-            indices = global_sensitivity(ds.isel(selection), variable)
-            fig, name = plot_sensitivity(indices), f"{variable}_sensitivity{suffix}.png"
-        elif method == "timedomain" and keep[0] == sweep_axis(da):
-            twin = f"perturbation_{variable}"
-            subset = ds[[variable, twin]] if twin in ds else ds[[variable]]
-            fig = plot_sweep(subset.isel(selection), variable, keep[1] if len(keep) > 1 else None)
-            name = f"{variable}{suffix}.png"
-        elif len(keep) == 2 and map_axes:
-            fig, name = plot_map(part, *keep), f"{variable}{suffix}.png"
-        else:
-            fig = plot_response(part, keep[0], keep[1] if len(keep) > 1 else None)
-            name = f"{variable}{suffix}.png"
+        fig, name = _figure(ds, variable, kind, keep, selection, part)
         title = _title(ds, part, keep)
-        heading = textwrap.fill(what, 64, break_long_words=False)  # what is drawn, then where
-        fig.axes[0].set_title(f"{heading}\n{title}", fontsize="small")
-        if "partial" in ds.attrs:  # never let a figure of a subset pass for the whole
-            fig.suptitle(ds.attrs["partial"], color="tab:red")
+        _caption(fig, ds, what, title)
         save(fig, out / name)
         made.append((name, what, title))
     if left:
-        listed = "; ".join(
-            ", ".join(_value_text(da[d].isel({d: i})) for d, i in sel.items()) for sel in left
-        )
-        made.append(("", f"{variable}: {len(left)} more combinations not drawn: {listed}", ""))
+        made.append(_not_drawn(ds[variable], variable, left))
     return made
 
 
@@ -353,6 +369,63 @@ def _not_excited(ds, variable):
     return out.compute()
 
 
+def _quiet_at(quiet, row, rest) -> bool:
+    """Whether the objective is not excited anywhere along the axes an optimum spans
+    (relief starts) at `row` (`quiet`: `_not_excited`)."""
+    if quiet is None:
+        return False
+    return bool(quiet.sel({d: row[d].values for d in quiet.dims if d in rest}).all())
+
+
+def _optimum_cells(ds, row, axes) -> tuple[list[str], int]:
+    """The optimal value of every axis of `axes` at `row`, a value on a grid edge
+    flagged, and how many are."""
+    cells, edges = [], 0
+    for a in axes:
+        value = float(row[f"optimal_{a}"])
+        flag = a in ds.dims and _edge(ds, a, value)
+        edges += flag
+        text = _fmt(value, ds[a].attrs.get("units", "1") if a in ds else "m", a)
+        cells.append(text + (" (grid edge)" if flag else ""))
+    return cells, edges
+
+
+def _reference_at(reference, row, rest, axes) -> float | None:
+    """The unmodified design's value at `row` and its optimum's relief starts, or None
+    (no unmodified design; NaN optimum: every point failed)."""
+    if reference is None:
+        return None
+    at = {d: row[d].values for d in rest if d in reference.dims}
+    located = {a: float(row[f"optimal_{a}"]) for a in axes if a in reference.dims}
+    if not np.isfinite(list(located.values())).all():
+        return None
+    return float(reference.sel({**at, **located}))
+
+
+def _table_notes(out: Path, variable, header, rows, edges, silent, unmodified) -> list[str]:
+    """The rows beyond _MAX_ROWS (written to a CSV beside summary.md), the optima on a
+    grid edge, the rows not excited and a missing unmodified design."""
+    notes = []
+    if len(rows) > _MAX_ROWS:
+        csv = out / f"optima_{variable}.csv"
+        _write_csv(csv, header, rows)
+        notes.append(f"{len(rows) - _MAX_ROWS} more rows in [{csv.name}]({csv.name}).")
+    if edges:
+        notes.append(
+            f"**{edges} optimum(s) on a grid edge**: the true optimum may lie beyond it; widen "
+            "the axis or ask for the exact optimum (`optimise`, docs/spec.md)."
+        )
+    if silent:
+        notes.append(
+            f"**{silent} row(s) not excited**: the planet phasing cancels the mesh order, or "
+            f"the objective stays below {NOT_EXCITED:g} of the largest unmodified one at zero "
+            "relief and at both amount bounds; no optimum is offered for a value at round-off."
+        )
+    if not unmodified:
+        notes.append("The store holds no unmodified design (relief amount 0) to compare with.")
+    return notes
+
+
 def _table(ds, variable, best, axes, out: Path) -> list[str]:
     """Rows of optimum, where it lies (edges flagged), the unmodified design and the
     reduction; a row whose objective is not excited gets no optimum. All rows, the ones
@@ -367,56 +440,21 @@ def _table(ds, variable, best, axes, out: Path) -> list[str]:
     for combo in itertools.product(*(range(best.sizes[d]) for d in rest)):
         row = best.isel(dict(zip(rest, combo, strict=True)))
         cells = [_cell(row[d], ds[d].attrs.get("units", "1")) for d in rest]
-        # over the axes an optimum spans (relief starts), not excited anywhere along them
-        here = (
-            quiet.sel({d: row[d].values for d in quiet.dims if d in rest})
-            if quiet is not None
-            else None
-        )
-        if here is not None and bool(here.all()):
+        value = float(row["value"])
+        if _quiet_at(quiet, row, rest):
             silent += 1  # a number at round-off: no optimum, no reduction
             cells += ["not excited"] * len(axes)
-            cells += [_fmt(float(row["value"]), units, variable), "-", "not excited"]
-            rows.append(cells)
+            rows.append(cells + [_fmt(value, units, variable), "-", "not excited"])
             continue
-        for a in axes:
-            value = float(row[f"optimal_{a}"])
-            flag = a in ds.dims and _edge(ds, a, value)
-            edges += flag
-            text = _fmt(value, ds[a].attrs.get("units", "1") if a in ds else "m", a)
-            cells.append(text + (" (grid edge)" if flag else ""))
-        value = float(row["value"])
-        ref = None
-        if reference is not None:
-            at = {d: row[d].values for d in rest if d in reference.dims}
-            located = {a: float(row[f"optimal_{a}"]) for a in axes if a in reference.dims}
-            if np.isfinite(list(located.values())).all():  # NaN: every point failed
-                ref = float(reference.sel({**at, **located}))
-        cells += [_fmt(value, units, variable)]
+        located, flagged = _optimum_cells(ds, row, axes)
+        edges += flagged
+        ref = _reference_at(reference, row, rest, axes)
+        cells += [*located, _fmt(value, units, variable)]
         cells.append(_fmt(ref, units, variable) if ref is not None else "n/a")
         cells.append(_reduction(value, ref, _increment(variable)))
         rows.append(cells)
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(cells) + " |" for cells in rows[:_MAX_ROWS]]
-    notes = []
-    if len(rows) > _MAX_ROWS:
-        csv = out / f"optima_{variable}.csv"
-        csv.write_text("\n".join(",".join(c) for c in [header, *rows]) + "\n")
-        notes.append(f"{len(rows) - _MAX_ROWS} more rows in [{csv.name}]({csv.name}).")
-    if edges:
-        notes.append(
-            f"**{edges} optimum(s) on a grid edge**: the true optimum may lie beyond it; widen "
-            "the axis or ask for the exact optimum (`optimise`, docs/spec.md)."
-        )
-    if silent:
-        notes.append(
-            f"**{silent} row(s) not excited**: the planet phasing cancels the mesh order, or "
-            f"the objective stays below {NOT_EXCITED:g} of the largest unmodified one at zero "
-            "relief and at both amount bounds; no optimum is offered for a value at round-off."
-        )
-    if reference is None:
-        notes.append("The store holds no unmodified design (relief amount 0) to compare with.")
-    return lines + ([""] + notes if notes else [])
+    notes = _table_notes(out, variable, header, rows, edges, silent, reference is not None)
+    return _markdown_table(header, rows) + ([""] + notes if notes else [])
 
 
 def _optima_table(ds, variable, out: Path) -> list[str]:
