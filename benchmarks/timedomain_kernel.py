@@ -11,11 +11,17 @@ Convergence: the 28/35/98 three-planet gear with rectangular stiffness at 1000 H
 at 1800 Hz, each step count against a 4096-step run of the split kernel, all from one
 settled state.
 
+Against: this kernel and the one at a git revision (its survey/gears/timedomain.py),
+one speed point of each in turn, as above; medians over the rounds in the thread's
+CPU time (on a loaded machine the other processes' share falls out of it).
+
 Run: python benchmarks/timedomain_kernel.py [solve_ivp | convergence] (default both)
+     python benchmarks/timedomain_kernel.py against REVISION
 """
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 import subprocess
@@ -36,15 +42,34 @@ from survey.gears.timedomain import TimeDomainModel, sweep_outputs  # noqa: E402
 FREQUENCY, CYCLES, SKIP = 1800.0, 30, 20
 
 
-def kernel_run(steps):
-    td = TimeDomainModel(preset("bahk2013-1").replace(damping_ratio=0.05), steps=steps)
+def kernel_model(steps, model=TimeDomainModel):
+    """(model of the case, static state, zero velocity), the kernel compiled."""
+    td = model(preset("bahk2013-1").replace(damping_ratio=0.05), steps=steps)
     x0, v0 = td.static_state(), np.zeros(len(td.labels))
     td.integrate(FREQUENCY, 1, x0.copy(), v0.copy())  # compile outside the timing
+    return td, x0, v0
+
+
+def point_run(td, x0, v0, clock=time.perf_counter, recorded=False):
+    """(seconds by `clock`, trajectory) of one speed point from (x0, v0): every state
+    kept, or (`recorded`) none kept and the statistics of the last CYCLES - SKIP
+    cycles recorded, as a sweep does."""
+    x, v = x0.copy(), v0.copy()
+    start = clock()
+    if recorded:
+        td.integrate(FREQUENCY, CYCLES, x, v, record_from=SKIP)
+        return clock() - start, None
+    _, _, path = td.integrate(FREQUENCY, CYCLES, x, v, trajectory=True)
+    return clock() - start, path
+
+
+def kernel_run(steps):
+    """(best of 5 seconds per speed point, sun-rotation RMS [m], the model)."""
+    td, x0, v0 = kernel_model(steps)
     best = math.inf
     for _ in range(5):
-        start = time.perf_counter()
-        _, _, path = td.integrate(FREQUENCY, CYCLES, x0.copy(), v0.copy(), trajectory=True)
-        best = min(best, time.perf_counter() - start)
+        seconds, path = point_run(td, x0, v0)
+        best = min(best, seconds)
     return best, path[SKIP * steps :, td.labels.index("sun_u")].std(), td
 
 
@@ -292,8 +317,75 @@ One-minute load average of the machine ({os.cpu_count()} cores) from start to en
     write_section("Time-domain kernel: jumps at their instants", body)
 
 
+def module_at(revision, folder):
+    """survey/gears/timedomain.py at git `revision` (None: this tree's file), imported
+    from a copy in `folder` inside the survey.gears package (its relative imports are
+    this tree's), so that the kernels compared are compiled and loaded alike."""
+    source = Path(__file__).parents[1] / "survey" / "gears" / "timedomain.py"
+    if revision is None:
+        text = source.read_text()
+    else:
+        text = subprocess.run(
+            ["git", "show", f"{revision}:survey/gears/timedomain.py"],
+            cwd=source.parent,
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+    name = f"timedomain_at_{'tree' if revision is None else 'revision'}"
+    path = Path(folder) / f"{name}.py"
+    path.write_text(text)
+    spec = importlib.util.spec_from_file_location(f"survey.gears.{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def against(revision, rounds=501, steps=128, instances=3):
+    """This kernel's time per speed point against the one at `revision`: one point of
+    each in turn (the order swapped every round), so that both see the same load,
+    going round `instances` models of each (their arrays at different addresses)."""
+    load_before = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as folder:
+        kernels = {revision: module_at(revision, folder), "this tree": module_at(None, folder)}
+        cases = {
+            name: [kernel_model(steps, module.TimeDomainModel) for _ in range(instances)]
+            for name, module in kernels.items()
+        }
+        rows = []
+        for recorded in (False, True):
+            seconds = {name: [] for name in kernels}
+            for round_ in range(rounds):
+                for name in list(cases)[:: 1 if round_ % 2 else -1]:
+                    case = cases[name][round_ % instances]
+                    seconds[name].append(point_run(*case, time.thread_time, recorded)[0])
+            old, new = (np.array(seconds[name]) for name in kernels)
+            rows.append(
+                [f"last {CYCLES - SKIP} cycles recorded" if recorded else "every state kept"]
+                + [f"{np.median(old) * 1e3:.3f}", f"{np.median(new) * 1e3:.3f}"]
+                + [f"{np.median(new) / np.median(old):.3f}", f"{np.median(new / old):.3f}"]
+            )
+    header = ["point", f"`{revision}` [ms]", "this tree [ms]", "ratio of the medians"]
+    header.append("median of the rounds' ratios")
+    body = f"""
+Kernel time per speed point ({CYCLES} mesh cycles at {FREQUENCY:.0f} Hz from the static
+state, system 1, {steps} steps per cycle) of this tree against revision `{revision}`, both
+compiled from copies alike: {rounds} rounds of one point of each in turn (going round
+{instances} models of each), in the thread's CPU time; medians over the rounds:
+
+{markdown_table(header, rows)}
+
+One-minute load average of the machine ({os.cpu_count()} cores) from start to end:
+{load_before:.1f} -> {os.getloadavg()[0]:.1f}.
+"""
+    write_section("Time-domain kernel against an earlier revision", body)
+
+
 if __name__ == "__main__":
     which = sys.argv[1] if len(sys.argv) > 1 else "both"
+    if which == "against":
+        against(sys.argv[2])
     if which in ("solve_ivp", "both"):
         main()
     if which in ("convergence", "both"):
