@@ -37,6 +37,28 @@ def digest(path: str | Path) -> dict[str, str]:
     return out
 
 
+# Small specs of what no shipped pipeline runs (the modes method, a constrained axis),
+# their stores recorded from the same code as the pipelines'
+EXTRA = {
+    "modes_torque": 'name = "m"\nmethod = "modes"\nsystem = "bahk2013-1"\n'
+    "[grid]\ntorque = [800, 1400]\n",
+    "modes_ring_fixed": 'name = "r"\nmethod = "modes"\nsystem = "bahk2013-1"\n'
+    "[grid]\nring_fixed = [true, false]\n",
+}
+
+
+def run_extra(name: str, folder: Path) -> Path:
+    """The store of EXTRA[name], run in this process."""
+    from survey.cli import main
+
+    spec = folder / f"{name}.toml"
+    spec.write_text(EXTRA[name])
+    store = folder / f"{name}.zarr"
+    argv = ["run", str(spec), "--store", str(store), "--scheduler", "synchronous"]
+    assert main([*argv, "--no-progress"]) == 0, name
+    return store
+
+
 def reference(key: str) -> dict[str, str]:
     return json.loads(REFERENCES.read_text())[key]
 
@@ -68,6 +90,7 @@ def _record() -> None:
             folder = Path(tmp) / path.stem
             assert main(["design", str(path), "--out", str(folder), "--no-check"]) == 0
             out[f"design/{path.stem}"] = digest(folder / "design.zarr")
+        out |= {f"extra/{n}": digest(run_extra(n, Path(tmp))) for n in EXTRA}
     out["spec_hash"] = {
         p.stem: load_spec(p).hash for p in sorted(PIPELINES.glob("*.toml")) if p in SPECS
     }

@@ -12,7 +12,7 @@ import xarray as xr
 from survey.cli import main
 from survey.spec.model import load_spec, load_suite
 from survey.workflows.design import design
-from tests.store_references import differences, reference
+from tests.store_references import EXTRA, differences, reference, run_extra
 
 PIPELINES = Path(__file__).parents[1] / "pipelines"
 SPECS = sorted(
@@ -209,3 +209,10 @@ def test_design_pipeline_with_its_time_domain_judgement(path, tmp_path):
         assert "perturbation optimum" in worst.case.values
         limit = result.problem.table.check["refine_evaluations"]
         assert result.refinement.sizes["evaluation"] <= limit
+
+
+@pytest.mark.parametrize("name", sorted(EXTRA))
+def test_what_no_pipeline_runs_is_bit_for_bit_too(name, tmp_path):
+    """The modes method (its mode count with and without a constrained axis): bit for
+    bit the store recorded before the redesign."""
+    assert differences(f"extra/{name}", run_extra(name, tmp_path)) == []

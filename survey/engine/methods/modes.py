@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...gears import modes
-from ...gears.matrices import dof_labels
+from ...gears.matrices import dof_labels, lumped_model
 from ..outputs import method_outputs
 from .base import Method
 
@@ -29,8 +29,15 @@ class ModesMethod(Method):
     group_cost = 3e-4
 
     def extra_coords(self, spec):
-        """`mode_index` 1..the coordinates of the largest system (9 + 3N)."""
-        counts = [len(dof_labels(spec.base_system(n).n_planets)) for n in spec.system_names]
+        """`mode_index` 1..the free coordinates of the largest system: its model's
+        coordinates, or all 9 + 3N when a grid axis fixes or frees the ring or the
+        carrier's rotation (the count then differs between points; fewer are NaN)."""
+        constrained = {"ring_fixed", "carrier_rotation_fixed"} & set(spec.grid)
+        systems = [spec.base_system(n) for n in spec.system_names]
+        counts = [
+            len(dof_labels(s.n_planets)) if constrained else len(lumped_model(s).labels)
+            for s in systems
+        ]
         return {"mode_index": np.arange(1, max(counts) + 1)}
 
     def compute_group(self, spec, system, method_values, arrays):
