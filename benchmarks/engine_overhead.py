@@ -72,7 +72,8 @@ def kernel_step(system, call):
 def write_seconds(spec, method, layout, tmp):
     """Seconds of write_block for one block (best of 3 blocks) into a template made by
     create_store, and the block's result."""
-    from survey.engine.store import BLOCK_DONE, create_store, write_block
+    from survey.engine.store.format import BLOCK_DONE
+    from survey.engine.store.write import create_store, write_block
 
     store = Path(tmp) / "template.zarr"
     create_store(store, spec, method, layout)
@@ -93,7 +94,7 @@ def codec_rows(spec, layout, result, tmp):
     import zarr
     from zarr.codecs import BloscCodec, ZstdCodec
 
-    from survey.engine.store import CODECS
+    from survey.engine.store.format import CODECS
 
     numcodecs.blosc.use_threads = False  # as on a worker: one thread
     codecs = [

@@ -32,7 +32,7 @@ import survey.cli  # what `survey run` imports before it reads the spec
 from survey.engine.blocks import plan_blocks
 from survey.engine.methods import METHODS
 from survey.engine.run import check_inputs
-from survey.engine.store import create_store, finish_store, write_block
+from survey.engine.store.write import create_store, finish_store, write_block
 t1 = time.perf_counter()
 spec, store = check_inputs(sys.argv[1], sys.argv[2])
 method = METHODS[spec.method]

@@ -19,7 +19,7 @@ import numpy as np
 import zarr
 from _results import write_section
 
-from survey.engine.store import CHECKSUM, COMPRESSOR
+from survey.engine.store.format import CHECKSUM, COMPRESSOR
 from survey.gears import PerturbationSolution, preset
 
 CHUNK = 200_000  # points per block, the size the cost model gives perturbation blocks

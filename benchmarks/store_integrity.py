@@ -25,8 +25,9 @@ from _results import write_section
 from survey.engine.lock import StoreLock
 from survey.engine.methods import METHODS
 from survey.engine.run import prepare, run_survey
-from survey.engine.store import BLOCK_DONE, write_block
-from survey.engine.verify import verify
+from survey.engine.store.format import BLOCK_DONE
+from survey.engine.store.verify import verify
+from survey.engine.store.write import write_block
 from survey.spec.model import Spec
 
 REPEATS = 5

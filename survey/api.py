@@ -14,8 +14,8 @@ import os
 import warnings
 from pathlib import Path
 
-from .analysis.report import open_store as _open_store
 from .engine.run import run_survey
+from .engine.store.read import open_store as _open_store
 from .errors import SpecError
 from .spec.model import Spec, load_spec
 

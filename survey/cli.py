@@ -138,9 +138,9 @@ def _verify(args) -> int:
 def _plot(args) -> int:
     from .analysis.figures import save
     from .analysis.plot import plot_variable
-    from .analysis.report import open_store
+    from .engine.store.read import open_store
 
-    ds = open_store(args.store, args.partial)
+    ds = open_store(args.store, args.partial, whole=True)
     fig = plot_variable(ds, args.variable, args.x, args.y, args.hue, args.sel)
     out = args.out or f"{str(args.store).rstrip('/')}.{args.variable}.png"
     save(fig, out)
@@ -151,9 +151,11 @@ def _plot(args) -> int:
 def _compare(args) -> int:
     from .analysis.compare import compare_stores
     from .analysis.figures import display, plot_ste_vs_dynamic, save
-    from .analysis.report import open_store
+    from .engine.store.read import open_store
 
-    static, dynamic = (open_store(s, args.partial) for s in (args.static, args.dynamic))
+    static, dynamic = (
+        open_store(s, args.partial, whole=True) for s in (args.static, args.dynamic)
+    )
     static, response, table = compare_stores(static, dynamic, args.axis, args.variable)
     unit = "um" if static[args.axis].attrs.get("units") == "m" else ""
     for criterion in table.criterion.values:
@@ -189,12 +191,10 @@ def _parameters(args) -> int:
     return EXIT_OK
 
 
-
-
 def _reading(args) -> int:
     """The command of `args` on its stores, each first checked to exist, with a store
     that breaks while it is read reported as UnreadableStore, not raised."""
-    from .engine.storeread import reading
+    from .engine.store.read import reading
 
     stores = [getattr(args, name) for name in args.stores]
     for path in stores:

@@ -10,7 +10,8 @@ import xarray as xr
 
 from survey.analysis import elasticities, global_sensitivity, optimum, ste_vs_dynamic
 from survey.analysis.figures import plot_map, plot_response, plot_ste_vs_dynamic, plot_sweep
-from survey.spec.sampling import SAMPLE, draw_sample
+from survey.engine.store.format import SAMPLE
+from survey.spec.sampling import draw_sample
 
 matplotlib.use("Agg")
 UM = 1e-6

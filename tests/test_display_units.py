@@ -13,7 +13,6 @@ import pytest
 import xarray as xr
 
 from survey.analysis import elasticities
-from survey.analysis.display import with_written_units
 from survey.analysis.figures import (
     plot_map,
     plot_response,
@@ -22,6 +21,7 @@ from survey.analysis.figures import (
     plot_sweep,
 )
 from survey.cli import main
+from survey.engine.store.read import with_written_units
 from survey.errors import InputError
 from survey.gears import system_definition
 

@@ -19,7 +19,7 @@ from engine_helpers import OUTPUTS, assert_same_store, cli, run_here, summary, w
 
 from survey.cli import main
 from survey.engine.run import prepare
-from survey.engine.store import read_block_status
+from survey.engine.store.read import read_block_status
 from survey.spec.model import parse_spec
 
 # 20 blocks of ~0.2-0.3 s each: sun_planet_stiffness is a per-system (group) axis,

@@ -25,7 +25,7 @@ from engine_helpers import (
 
 from survey.cli import main
 from survey.engine.schedulers import jobqueue_cluster
-from survey.engine.store import read_block_status
+from survey.engine.store.read import read_block_status
 
 distributed = pytest.importorskip("distributed")
 

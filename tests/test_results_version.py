@@ -1,4 +1,4 @@
-"""The results version (survey/engine/store.py, RESULTS_VERSION): the same spec can
+"""The results version (survey/engine/store/format.py, RESULTS_VERSION): the same spec can
 give other numbers after a change of the physics under its hash, so a store of
 another results version is not resumed, `--reuse` copies nothing from it and a design
 of another version is not resumed; `survey status` and `verify` show it."""
@@ -10,7 +10,7 @@ import zarr
 from engine_helpers import run_here, write
 
 from survey.cli import main
-from survey.engine.store import RESULTS_VERSION
+from survey.engine.store.format import RESULTS_VERSION
 
 pytestmark = pytest.mark.filterwarnings("ignore:Consolidated metadata:UserWarning")
 

@@ -14,8 +14,8 @@ from engine_helpers import assert_same_store, run_here, write
 
 from survey.cli import main
 from survey.engine import methods
-from survey.engine.methods import POINT_FAILED
 from survey.engine.run import run_survey
+from survey.engine.store.format import POINT_FAILED
 
 PERTURBATION = """\
 name = "{name}"
@@ -102,7 +102,7 @@ def test_a_grid_axis_may_become_a_fixed_value_and_systems_match_by_content(tmp_p
 def _as_written(group, name: str) -> None:
     """Record the checksum of array `name` of a one-block store as its run would have,
     so that a value set here reads as written by the run, not as damage."""
-    from survey.engine.store import chunk_checksum, chunk_key
+    from survey.engine.store.format import chunk_checksum, chunk_key
 
     array, record = group[name], group["block_checksum"]
     key = chunk_key((slice(0, None),) * array.ndim, array.chunks, array.ndim)

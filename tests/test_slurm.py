@@ -34,8 +34,8 @@ from slurm_fixtures import (
     write_dask_config,
 )
 
-from survey.engine.methods import POINT_OK
-from survey.engine.store import BLOCK_DONE, read_block_status
+from survey.engine.store.format import BLOCK_DONE, POINT_OK
+from survey.engine.store.read import read_block_status
 
 distributed = pytest.importorskip("distributed")
 _sigint = signal.getsignal(signal.SIGINT)

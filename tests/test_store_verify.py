@@ -1,4 +1,4 @@
-"""Chunks bound to their place (survey/engine/verify.py): a valid chunk moved, copied
+"""Chunks bound to their place (survey/engine/store/verify.py): a valid chunk moved, copied
 from a store of another spec, replaced by a folder or by NaN, a lost array, an array
 of another dtype or units and a block written under a foreign lease are damage that
 verify finds and repair recomputes bit for bit; pending blocks are pending; the NaN
@@ -18,7 +18,7 @@ from engine_helpers import assert_same_store, run_here, write
 
 import survey
 from survey.cli import main
-from survey.engine.verify import verify
+from survey.engine.store.verify import verify
 from survey.errors import DamagedStore
 
 SMALL = """\
@@ -126,7 +126,7 @@ def test_misplaced_or_missing_data_is_found_and_repaired_bit_for_bit(
     out = capsys.readouterr().out
     assert "damaged" in out and "intact" not in out, out
     with pytest.raises(DamagedStore, match="survey verify"):
-        survey.open_store(store)
+        survey.open_store(store).load()  # a misplaced chunk is found as it is read
     assert main(["report", str(store), "--out", str(tmp_path / "report")]) == 2
     assert "is damaged" in capsys.readouterr().err
     assert main(["verify", str(store), "--repair"]) == 0
@@ -172,7 +172,8 @@ def test_a_block_written_under_a_foreign_lease_is_found(tmp_path, stores):
     from survey.engine.blocks import BlockLayout
     from survey.engine.lock import StoreLock
     from survey.engine.methods import METHODS
-    from survey.engine.store import BLOCK_DONE, write_block
+    from survey.engine.store.format import BLOCK_DONE
+    from survey.engine.store.write import write_block
     from survey.spec.model import load_spec
 
     spec = load_spec(stores[0])

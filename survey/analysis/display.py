@@ -9,19 +9,17 @@ output in its schema, and the variable's own SI unit. pint gives the factors
 
 from __future__ import annotations
 
-import tomllib
-
 import numpy as np
 import xarray as xr
 
 from ..engine.outputs import output_display_unit
+from ..engine.store.read import WRITTEN
 from ..errors import InputError
 from ..gears.schema import PARAMETERS, display_unit_of
 from ..gears.units import scale, to_si
 
 __all__ = [
     "LABEL",
-    "WRITTEN",
     "display",
     "display_units",
     "display_value",
@@ -29,11 +27,7 @@ __all__ = [
     "short_label",
     "si_value",
     "unit_of",
-    "with_written_units",
-    "written_units",
 ]
-
-WRITTEN = "display_units"  # attr of a coordinate: the unit its spec wrote it in
 
 
 def unit_of(name: str, units: str | None = None) -> str:
@@ -99,38 +93,3 @@ def si_value(key: str, value, units: str | None = None) -> float:
         return to_si(value, units)[0]
     except ValueError as err:
         raise InputError(f"{key!r} = {value!r} is invalid: expected {err}") from None
-
-
-def written_units(ds: xr.Dataset) -> dict[str, str]:
-    """The unit the spec of store `ds` wrote each of its axes and parameters in
-    (name -> unit, e.g. {"input_speed": "rpm"}), from its `spec_text`."""
-    try:
-        raw = tomllib.loads(ds.attrs.get("spec_text", ""))
-    except tomllib.TOMLDecodeError:
-        return {}
-    out = {}
-    for table in ("parameters", "grid"):
-        for name, value in raw.get(table, {}).items():
-            if name not in PARAMETERS:
-                continue
-            entries = list(value.values()) if isinstance(value, dict) else value
-            entries = entries if isinstance(entries, list) else [entries]
-            text = next((v for v in entries if isinstance(v, str)), None)
-            if text is None:
-                continue
-            try:
-                unit = to_si(text, PARAMETERS[name].unit)[1][0]
-                scale(PARAMETERS[name].unit, unit)
-            except ValueError:
-                continue
-            out[name] = unit
-    return out
-
-
-def with_written_units(ds: xr.Dataset) -> xr.Dataset:
-    """`ds` with each coordinate the spec wrote in a unit marked with that unit (the
-    WRITTEN attr), so that figures speak the spec's units."""
-    units = {k: v for k, v in written_units(ds).items() if k in ds.coords}
-    if not units:
-        return ds
-    return ds.assign_coords({k: ds[k].assign_attrs({WRITTEN: v}) for k, v in units.items()})

@@ -11,16 +11,18 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..engine.methods import POINT_PENDING
-from ..engine.store import FINISHED
-from ..engine.storeread import check_metadata, reading, require_attrs
-from ..engine.verify import refuse_damaged
-from ..errors import DamagedStore, PartialStore
+from ..engine.store.read import (
+    FINISHED,
+    SAMPLE,
+    WRITTEN,
+    open_store,
+    reading,
+    with_written_units,
+)
 from ..gears.mesh_orders import NOT_EXCITED
 from ..gears.names import RELIEF_AMOUNTS, RELIEF_STARTS, SPEED_AXES
 from ..gears.schema import PARAMETERS
-from ..spec.sampling import SAMPLE
-from .display import WRITTEN, format_value, with_written_units
+from .display import format_value
 from .figures import plot_map, plot_response, plot_sensitivity, plot_sweep, save
 from .optima import optimum
 from .sensitivity import global_sensitivity
@@ -28,8 +30,6 @@ from .sweeps import contact_loss_bands, of_interest, sweep_axis, sweep_peaks
 
 __all__ = [
     "RELIEF_AXES",
-    "DamagedStore",
-    "open_store",
     "output_variables",
     "report",
 ]
@@ -40,40 +40,6 @@ _PROPERTIES = ("natural_frequency", "resonant_mesh_frequency", "phasing_cancelle
 _MAX_LINES = 8
 _MAX_ROWS = 24
 _MAX_FIGURES = 48  # per variable; further combinations are listed in summary.md
-
-
-def open_store(path, partial: bool = False) -> xr.Dataset:
-    """The store as a Dataset (what `xarray.open_zarr` gives).
-
-    A store whose metadata, attrs or point status cannot be read raises UnreadableStore;
-    one that `survey verify` finds damaged raises DamagedStore (missing data would
-    read as NaN, a misplaced chunk as numbers). A store with pending points raises
-    PartialStore unless `partial`; then its attrs get "partial" = "partial: n of m
-    points", which reports and figures show. A coordinate the spec wrote in a unit
-    ("3000 rpm") carries that unit (display.WRITTEN), the unit its figures show.
-    """
-    if not Path(path).exists():
-        raise FileNotFoundError(
-            f"STORE {str(path)!r} does not exist: expected a store written by `survey run`"
-        )
-    with reading(path):
-        check_metadata(path)
-    refuse_damaged(path)  # DamagedStore names what verify found
-    with reading(path):
-        ds = xr.open_zarr(path)
-        require_attrs(path, ds.attrs)
-        status = ds["point_status"].values
-    pending = int((status == POINT_PENDING).sum())
-    if pending:
-        note = f"partial: {status.size - pending:,} of {status.size:,} points"
-        if not partial:
-            raise PartialStore(
-                f"STORE {str(path)!r} has {pending:,} pending points ({note}): expected a "
-                "complete store (re-run `survey run` to finish it), or --partial to analyse "
-                "what is there"
-            )
-        ds.attrs["partial"] = note
-    return with_written_units(ds)
 
 
 def output_variables(ds: xr.Dataset) -> list[str]:
@@ -589,7 +555,7 @@ def report(store, out=None, partial: bool = False) -> Path:
     table and figure says "partial: n of m points". Failed points are excluded from the
     optima and listed.
     """
-    ds = open_store(store, partial)
+    ds = open_store(store, partial, whole=True)  # every chunk checked before a figure
     out = Path(out) if out is not None else Path(str(store).rstrip("/") + ".report")
     out.mkdir(parents=True, exist_ok=True)
     with reading(store):  # the variables load as the figures and tables need them

@@ -8,7 +8,8 @@ import json
 import numpy as np
 import xarray as xr
 
-from ..spec.sampling import SAMPLE, analyse
+from ..engine.store.read import SAMPLE
+from ..spec.sampling import analyse
 from .display import si_value
 
 __all__ = ["elasticities", "global_sensitivity"]

@@ -25,8 +25,8 @@ from ..gears.schema import PARAMETERS, parameters_with_role
 from ..gears.static import MESH_ORDERS, STATIC_SAMPLES, static_summary, static_waveforms
 from ..gears.stiffness import mesh_stiffness
 from ..spec.duty import COMBINE, LOAD_CASE, RULE_TEXT, combine, combined_name
-from ..spec.sampling import SAMPLE
 from .outputs import Output, method_outputs, method_waveforms, store_values, with_dims
+from .store.format import POINT_FAILED, POINT_OK, SAMPLE
 
 __all__ = [
     "METHODS",
@@ -37,7 +37,6 @@ __all__ = [
     "check_stiffness",
 ]
 
-POINT_PENDING, POINT_OK, POINT_FAILED = 0, 1, 2
 # Parameters of a gear system, stated in a spec or a system file.
 SYSTEM_PARAMETERS = parameters_with_role("model", "drawing")
 

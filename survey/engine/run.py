@@ -26,24 +26,25 @@ from ..spec.model import Spec, load_spec, parse_spec
 from .blocks import BlockLayout, plan_blocks
 from .guards import SizeLimits, check_size, check_store_path
 from .lock import StoreLock, check_lease
-from .methods import METHODS, POINT_FAILED, check_stiffness
+from .methods import METHODS, check_stiffness
 from .progress import Progress, new_topic, reporter
-from .reuse import compute_reusing, describe, plan_reuse
 from .schedulers import AUTO_SECONDS, check_scheduler, choose_scheduler, open_executor
-from .store import (
+from .store.format import (
     BLOCK_DONE,
     BLOCK_FAILED,
     BLOCK_PARTIAL,
     FINISHED,
+    POINT_FAILED,
+    stored_names,
+)
+from .store.read import failure_totals, read_block_status, read_state
+from .store.reuse import compute_reusing, describe, plan_reuse
+from .store.write import (
     create_store,
-    failure_totals,
     finish_store,
     open_store_for,
-    read_block_status,
-    read_state,
     record_lease,
     state_width,
-    stored_names,
     write_block,
 )
 

@@ -7,18 +7,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from survey.errors import StoreError
+from survey.errors import StoreError, UnreadableStore
 
 from .lock import StoreLock, describe_holder, read_lease
-from .store import (
-    BLOCK_MEANINGS,
-    RESULTS_VERSION,
-    is_store_folder,
-    read_block_status,
-    results_version,
-)
-from .storeread import UnreadableStore, require_attrs
-from .verify import Damage, repair, verify
+from .store.format import BLOCK_MEANINGS, RESULTS_VERSION, require_attrs, results_version
+from .store.read import is_store_folder, read_block_status
+from .store.verify import Damage, repair, verify
 
 __all__ = ["damage_lines", "intact_line", "run_lines", "status_lines", "verify_lines"]
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..engine.methods import METHODS, SYSTEM_PARAMETERS
+from ..engine.store.format import SAMPLE
 from ..errors import ParameterError, SpecError, SystemFileError
 from ..gears import STIFFNESS_MODELS
 from ..gears.names import SYSTEM_AXIS
@@ -26,7 +27,7 @@ from . import tomltext
 from .design import parse_design
 from .duty import LOAD_CASE, parse_duty_cycle
 from .optimise import parse_optimise
-from .sampling import SAMPLE, parse_sample
+from .sampling import parse_sample
 
 __all__ = [
     "check_suite_entry",

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..engine.store.format import SAMPLE
 from ..errors import SpecError
 from ..gears.schema import PARAMETERS
 
-__all__ = ["SAMPLE", "SAMPLERS", "analyse", "draw_sample", "parse_sample", "problem"]
+__all__ = ["SAMPLERS", "analyse", "draw_sample", "parse_sample", "problem"]
 
-SAMPLE = "sample"
 SAMPLERS = ("sobol", "morris")
 _KEYS = ("method", "n", "seed", "bounds")
 _LOWEST = {"n": 1, "seed": 0}  # the least value of each integer setting

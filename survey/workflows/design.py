@@ -18,6 +18,7 @@ import xarray as xr
 
 from ..engine.lock import StoreLock
 from ..engine.schedulers import check_scheduler
+from ..engine.store.write import consolidate
 from ..errors import SpecError
 from ..gears import PerturbationSolution
 from ..gears.robust import RobustDesign, robust_relief
@@ -34,7 +35,7 @@ from .design_check import (
 )
 from .design_report import write_report
 from .design_result import DESIGN_STORE, DesignResult, relief_fields
-from .design_store import clear, consolidate, design_is_stored, write_check, write_design
+from .design_store import clear, design_is_stored, write_check, write_design
 
 __all__ = ["check_cases", "default_folder", "design", "perturbation_worst"]
 

@@ -29,11 +29,12 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-import zarr
 
 from ..engine.methods import METHODS, SYSTEM_PARAMETERS
 from ..engine.run import RunSummary, prepare, run_survey
 from ..engine.schedulers import choose_scheduler, open_executor
+from ..engine.store.read import open_written
+from ..engine.store.write import create_groups
 from ..errors import SpecError
 from ..gears import PRESETS, PerturbationSolution
 from ..gears.relief_optimum import RELIEF_FLOOR
@@ -226,8 +227,7 @@ class Evaluator:
                 return done
         index = len(self.done)
         specs = evaluation_specs(self.problem, index, fields, self.folder)
-        for level in (EVALUATION_GROUP, f"{EVALUATION_GROUP}/{index}"):  # a zarr hierarchy
-            zarr.open_group(self.store / level, mode="a")
+        create_groups(self.store, EVALUATION_GROUP, f"{EVALUATION_GROUP}/{index}")
         for (mode, order), spec in specs.items():  # every refusal before anything runs
             prepare(spec, group_path(self.store, index, mode, order), self.scheduler,
                     self.workers)  # fmt: skip
@@ -248,7 +248,7 @@ class Evaluator:
         sweeps, peak, predicted = {}, {}, {}
         for (mode, order), spec in specs.items():
             path = group_path(self.store, index, mode, order)
-            with xr.open_zarr(path, consolidated=False) as ds:
+            with open_written(path) as ds:
                 amplitude = ds["sun_rotation_orders"].sel(mesh_order=order).values
                 frequency = ds["mesh_frequency"].values
             sweeps[mode, order] = (frequency, amplitude)

@@ -4,19 +4,14 @@ root attrs, written before the check; the check and refinement groups after it."
 from __future__ import annotations
 
 import shutil
-import warnings
 from pathlib import Path
 
 import xarray as xr
-import zarr
 
-from ..engine.store import (
-    RESULTS_VERSION,
-    StoreMismatch,
-    parse_json,
-    results_version,
-    version_refusal,
-)
+from ..engine.store.format import RESULTS_VERSION, parse_json, results_version
+from ..engine.store.read import read_attrs
+from ..engine.store.write import set_attrs, version_refusal
+from ..errors import StoreMismatch
 from ..gears.schema import PARAMETERS
 from ..spec.model import Spec
 from .design_check import CHECK_GROUP
@@ -24,7 +19,6 @@ from .design_result import DESIGN_STORE, REFINE_GROUP, DesignResult
 
 __all__ = [
     "clear",
-    "consolidate",
     "design_is_stored",
     "objective_store",
     "write_check",
@@ -120,9 +114,8 @@ def design_is_stored(store: Path, spec: Spec, overwrite: bool) -> bool:
     """Whether `store` holds this spec's design (kept, its check resumed). False when
     it must be written: absent, unfinished (no `spec_hash`, the attr written last) or
     `overwrite`; StoreMismatch when it holds another spec's design. Reads only."""
-    try:
-        attrs = dict(zarr.open_group(store, mode="r").attrs)
-    except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
+    attrs = read_attrs(store)
+    if attrs is None:
         return False
     found = attrs.get("spec_hash")
     if found is None or overwrite:
@@ -163,14 +156,13 @@ def write_design(result: DesignResult, store: Path) -> None:
     data = objective_store(result)
     spec_hash = data.attrs.pop("spec_hash")
     data.to_zarr(store, mode="w", consolidated=False)
-    zarr.open_group(store, mode="r+").attrs["spec_hash"] = spec_hash
+    set_attrs(store, {"spec_hash": spec_hash})
 
 
 def write_recommendation(result: DesignResult, store: Path) -> None:
     """The root attrs of the recommendation after the time-domain judgement."""
     attrs = objective_store(result).attrs
-    root = zarr.open_group(store, mode="r+")
-    root.attrs.update({k: v for k, v in attrs.items() if k != "spec_hash"})
+    set_attrs(store, {k: v for k, v in attrs.items() if k != "spec_hash"})
 
 
 def write_check(result: DesignResult, store: Path) -> None:
@@ -180,10 +172,3 @@ def write_check(result: DesignResult, store: Path) -> None:
     stored = result.check.drop_attrs(deep=False)
     stored.to_zarr(store, group=CHECK_GROUP, mode="w", consolidated=False)
     result.refinement.to_zarr(store, group=REFINE_GROUP, mode="w", consolidated=False)
-
-
-def consolidate(store: Path) -> None:
-    """Consolidated metadata, so that `xr.open_zarr` reads the store without a warning."""
-    with warnings.catch_warnings():  # not yet in the zarr 3 spec: zarr warns
-        warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
-        zarr.consolidate_metadata(store)

@@ -1,28 +1,61 @@
-"""Reading a store that may be damaged: what breaks while a command reads it
-(truncated or missing metadata, a missing array or attribute, a chunk that fails
-its checksum) becomes `UnreadableStore`, whose message names the store and,
-where it can be known, the damaged file, array or key. Never a traceback.
+"""Reading a store: `open_store` gives it as an xarray Dataset once it is known to be
+intact, refusing a partial one unless asked; the guarded reads around it turn what
+breaks while a command reads a store (truncated or missing metadata, a missing
+array or attribute, a chunk that fails its checksum) into `UnreadableStore`, whose
+message names the store and, where it can be known, the damaged file, array or key.
+Never a traceback.
 
-Only the reading is wrapped here; what is damaged, block by block, is
-`survey verify`'s to find (survey/engine/verify.py).
+What is damaged, block by block, is `survey verify`'s to find (verify.py). The names
+analysis needs of the format (the sample dimension, the status codes) are read from
+here, so that analysis imports nothing else of the engine.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
+import tomllib
 from pathlib import Path
 
+import numpy as np
+import xarray as xr
 import zarr
 
-from survey.errors import SurveyError, UnreadableStore
+from survey.errors import DamagedStore, PartialStore, SurveyError, UnreadableStore
 
-from .store import damaged_metadata
+from ...gears.schema import PARAMETERS
+from ...gears.units import scale, to_si
+from ..blocks import BlockLayout
+from .format import (
+    BLOCK_FAILED,
+    FINISHED,
+    POINT_PENDING,
+    SAMPLE,
+    block_axes,
+    chunk_checksum,
+    require_attrs,
+)
+from .verify import damaged_metadata, refuse_damaged
 
-__all__ = ["REQUIRED_ATTRS", "check_metadata", "reading", "require_attrs"]
+__all__ = [
+    "FINISHED",
+    "POINT_PENDING",
+    "SAMPLE",
+    "WRITTEN",
+    "check_metadata",
+    "failure_totals",
+    "is_store_folder",
+    "open_store",
+    "open_written",
+    "read_attrs",
+    "read_block_status",
+    "read_state",
+    "reading",
+    "with_written_units",
+    "written_units",
+]
 
-# Root attrs every gear-survey store has and the commands read (survey/engine/store.py).
-REQUIRED_ATTRS = ("spec_name", "spec_hash", "spec_text", "method", "n_points", "n_blocks")
+WRITTEN = "display_units"  # attr of a coordinate: the unit its spec wrote it in
 
 
 def _advice(paths) -> str:
@@ -78,11 +111,163 @@ def check_metadata(store) -> None:
         )
 
 
-def require_attrs(store, attrs) -> None:
-    """UnreadableStore naming the first root attr of REQUIRED_ATTRS that `attrs` lacks."""
-    missing = [key for key in REQUIRED_ATTRS if key not in attrs]
-    if missing:
-        raise UnreadableStore(
-            f"STORE {str(store)!r} cannot be read: its root attrs lack {missing[0]!r}: "
-            "expected a store written by `survey run`"
+def open_store(path, partial: bool = False, whole: bool = False) -> xr.Dataset:
+    """The store as a Dataset (what `xarray.open_zarr` gives).
+
+    A store whose metadata, attrs or point status cannot be read raises UnreadableStore;
+    one that `survey verify` finds damaged raises DamagedStore (missing data would
+    read as NaN, a misplaced chunk as numbers). What verify checks is checked here
+    too, but the values of the outputs' chunks: each is checked against its block's
+    checksum record as it is loaded (DamagedStore then), so that opening a store
+    costs no read of it; `whole` checks every chunk before returning (the commands:
+    they write nothing from a damaged store). A store with pending points raises
+    PartialStore unless `partial`; then its attrs get "partial" = "partial: n of m
+    points", which reports and figures show. A coordinate the spec wrote in a unit
+    ("3000 rpm") carries that unit (WRITTEN), the unit its figures show.
+    """
+    if not Path(path).exists():
+        raise FileNotFoundError(
+            f"STORE {str(path)!r} does not exist: expected a store written by `survey run`"
         )
+    with reading(path):
+        check_metadata(path)
+    refuse_damaged(path, chunks=whole)  # DamagedStore names what verify found
+    with reading(path):
+        ds = xr.open_zarr(path)
+        require_attrs(path, ds.attrs)
+        if not whole:
+            ds = _checked_on_load(path, ds)
+        status = ds["point_status"].values
+    pending = int((status == POINT_PENDING).sum())
+    if pending:
+        note = f"partial: {status.size - pending:,} of {status.size:,} points"
+        if not partial:
+            raise PartialStore(
+                f"STORE {str(path)!r} has {pending:,} pending points ({note}): expected a "
+                "complete store (re-run `survey run` to finish it), or --partial to analyse "
+                "what is there"
+            )
+        ds.attrs["partial"] = note
+    return with_written_units(ds)
+
+
+def _checked_on_load(path, ds: xr.Dataset) -> xr.Dataset:
+    """`ds` with every chunk of its grid arrays checked, when it is loaded, against
+    the checksum record of its block (`verify` checks the same, reading them all)."""
+    import dask.array as da
+
+    axes = tuple(block_axes(ds.attrs))
+    record = ds["block_checksum"]
+    context = {
+        "store": str(path),
+        "spec_hash": ds.attrs["spec_hash"],
+        "status": ds["block_status"].values,
+        "records": record.values,
+        "counts": BlockLayout(
+            axes, tuple(ds.sizes[a] for a in axes), tuple(ds.attrs["block_chunks"])
+        ).counts,
+    }
+    checked = {}
+    for column, name in enumerate(record.attrs["arrays"].split()):
+        if axes and name in ds and ds[name].dims[: len(axes)] == axes:
+            data = da.map_blocks(
+                _check_chunk, ds[name].data, name, column, context, dtype=ds[name].dtype
+            )
+            checked[name] = ds[name].copy(data=data)
+    return ds.assign(checked)
+
+
+def _check_chunk(values, name: str, column: int, context: dict, block_info=None):
+    """`values`, one chunk of array `name`, once it matches its block's record (a
+    pending block has none: its values are the template's)."""
+    location = block_info[0]["chunk-location"]
+    block = int(np.ravel_multi_index(location[: len(context["counts"])], context["counts"]))
+    if context["status"][block] in FINISHED:
+        key = "/".join(map(str, location))
+        if chunk_checksum(name, key, context["spec_hash"], values) != int(
+            context["records"][block, column]
+        ):
+            raise DamagedStore(
+                f"STORE {context['store']!r} is damaged (block {block}: {name}: chunk {key} "
+                "does not match its checksum record): expected an intact store; `survey "
+                f"verify {context['store']} --repair`, then `survey run` with the same spec, "
+                "recomputes the damaged blocks"
+            )
+    return values
+
+
+def written_units(ds: xr.Dataset) -> dict[str, str]:
+    """The unit the spec of store `ds` wrote each of its axes and parameters in
+    (name -> unit, e.g. {"input_speed": "rpm"}), from its `spec_text`."""
+    try:
+        raw = tomllib.loads(ds.attrs.get("spec_text", ""))
+    except tomllib.TOMLDecodeError:
+        return {}
+    out = {}
+    for table in ("parameters", "grid"):
+        for name, value in raw.get(table, {}).items():
+            if name not in PARAMETERS:
+                continue
+            entries = list(value.values()) if isinstance(value, dict) else value
+            entries = entries if isinstance(entries, list) else [entries]
+            text = next((v for v in entries if isinstance(v, str)), None)
+            if text is None:
+                continue
+            try:
+                unit = to_si(text, PARAMETERS[name].unit)[1][0]
+                scale(PARAMETERS[name].unit, unit)
+            except ValueError:
+                continue
+            out[name] = unit
+    return out
+
+
+def with_written_units(ds: xr.Dataset) -> xr.Dataset:
+    """`ds` with each coordinate the spec wrote in a unit marked with that unit (the
+    WRITTEN attr), so that figures speak the spec's units."""
+    units = {k: v for k, v in written_units(ds).items() if k in ds.coords}
+    if not units:
+        return ds
+    return ds.assign_coords({k: ds[k].assign_attrs({WRITTEN: v}) for k, v in units.items()})
+
+
+def read_attrs(path) -> dict | None:
+    """The root attrs of the store (or group) at `path`, reading nothing else; None
+    when no zarr group is there."""
+    try:
+        return dict(zarr.open_group(path, mode="r").attrs)
+    except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
+        return None
+
+
+def open_written(path) -> xr.Dataset:
+    """The store (or group) at `path` that this run has just written, as a lazy
+    Dataset, without the checks of `open_store` (use as a context manager)."""
+    return xr.open_zarr(path, consolidated=False)
+
+
+def read_block_status(path) -> tuple[np.ndarray, dict]:
+    """block_status and the store's attrs, reading nothing else."""
+    group = zarr.open_group(path, mode="r")
+    return group["block_status"][:], dict(group.attrs)
+
+
+def read_state(path, block: int) -> np.ndarray:
+    """The stored end state of block `block` (NaN if it has none)."""
+    return zarr.open_group(path, mode="r")["sweep_state"][block]
+
+
+def failure_totals(path) -> tuple[int, int, int]:
+    """(failed blocks, failed points, blocks not finished) recorded in the store."""
+    group = zarr.open_group(path, mode="r")
+    status = group["block_status"][:]
+    return (
+        int((status == BLOCK_FAILED).sum()),
+        int(group["block_failed_points"][:].sum()),
+        int((~np.isin(status, FINISHED)).sum()),
+    )
+
+
+def is_store_folder(path: Path) -> bool:
+    """Recognisably a gear-survey store, even with its root metadata damaged."""
+    return all((Path(path) / name).is_dir() for name in ("block_status", "point_status"))

@@ -14,6 +14,7 @@ and computed points is bit-identical to one computed whole (tests/test_reuse.py)
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 from dataclasses import dataclass, field
@@ -22,23 +23,24 @@ from pathlib import Path
 import numpy as np
 import zarr
 
-from .. import __version__
-from ..errors import SpecError, SystemFileError
-from ..gears.names import SYSTEM_AXIS
-from ..gears.schema import PARAMETERS
-from ..gears.systemfile import load_system, system_definition
-from ..spec.model import Spec, parse_spec
-from ..spec.sampling import SAMPLE
-from .blocks import BlockLayout
-from .methods import METHODS, POINT_OK, POINT_PENDING
-from .store import (
+from ... import __version__
+from ...errors import SpecError, SystemFileError
+from ...gears.names import SYSTEM_AXIS
+from ...gears.schema import PARAMETERS
+from ...gears.systemfile import load_system, system_definition
+from ...spec.model import Spec, parse_spec
+from ..blocks import BlockLayout
+from ..methods import METHODS
+from .format import (
     FINISHED,
+    POINT_OK,
+    POINT_PENDING,
     RESULTS_VERSION,
-    damaged_metadata,
+    SAMPLE,
     results_version,
     stored_names,
 )
-from .verify import verify
+from .verify import damaged_metadata, verify
 
 __all__ = ["ReusePlan", "compute_reusing", "describe", "plan_reuse"]
 
@@ -80,27 +82,7 @@ def plan_reuse(spec: Spec, old_path, new_store) -> ReusePlan:
     the store is readable but nothing in it matches.
     """
     old_path = Path(old_path)
-    where = f"--reuse {str(old_path)!r}"
-    if old_path.resolve() == Path(new_store).resolve():
-        raise SpecError(
-            f"{where} is the store being written (a store resumes by itself): expected "
-            "another store"
-        )
-    if not old_path.is_dir():
-        raise SpecError(f"{where} does not exist: expected a store written by `survey run`")
-    try:
-        group = zarr.open_group(old_path, mode="r", use_consolidated=False)
-        attrs = dict(group.attrs)
-    except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
-        attrs = {}
-    if "spec_hash" not in attrs or not attrs.get("template_complete"):
-        raise SpecError(f"{where} is not a complete gear-survey store: expected one")
-    damaged = damaged_metadata(old_path)
-    if damaged:
-        raise SpecError(
-            f"{where} has damaged metadata ({', '.join(damaged)}): expected "
-            f"`survey verify {old_path} --repair` first"
-        )
+    group, attrs = _open_old(old_path, new_store)
     plan = ReusePlan(store=str(old_path.resolve()), spec_name=attrs.get("spec_name", ""))
     old = _old_spec(attrs, spec)
     if old is None:
@@ -115,16 +97,9 @@ def plan_reuse(spec: Spec, old_path, new_store) -> ReusePlan:
     if reason:
         return _none(plan, reason)
     try:
-        maps, fixed = _match(spec, old)
+        maps, fixed, whole = _axis_maps(spec, old)
     except _NoMatch as err:
         return _none(plan, str(err))
-    method = METHODS[spec.method]
-    whole = frozenset(a for a in spec.grid if a in method.sequential_axes)
-    for a in whole:  # a sweep's history: the whole axis, in order, or nothing
-        if not (a in old.grid and _same(spec.grid[a], old.grid[a])):
-            maps[a] = np.full(len(spec.grid[a]), -1)
-    if any(a in method.sequential_axes and a not in whole for a in old.grid):
-        return _none(plan, "it sweeps an axis this spec does not (another sweep history)")
     candidates = int(np.prod([int((m != -1).sum()) for m in maps.values()]))
     damage = verify(old_path)  # a misplaced chunk must not be copied as numbers
     if damage.arrays or damage.block_arrays:
@@ -144,6 +119,47 @@ def plan_reuse(spec: Spec, old_path, new_store) -> ReusePlan:
     )
 
 
+def _open_old(old_path: Path, new_store):
+    """(group, root attrs) of the finished store `old_path`; SpecError when it is the
+    store being written, absent, unfinished, not a gear-survey store or its metadata
+    is damaged."""
+    where = f"--reuse {str(old_path)!r}"
+    if old_path.resolve() == Path(new_store).resolve():
+        raise SpecError(
+            f"{where} is the store being written (a store resumes by itself): expected "
+            "another store"
+        )
+    if not old_path.is_dir():
+        raise SpecError(f"{where} does not exist: expected a store written by `survey run`")
+    group, attrs = None, {}
+    with contextlib.suppress(FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
+        group = zarr.open_group(old_path, mode="r", use_consolidated=False)
+        attrs = dict(group.attrs)
+    if "spec_hash" not in attrs or not attrs.get("template_complete"):
+        raise SpecError(f"{where} is not a complete gear-survey store: expected one")
+    damaged = damaged_metadata(old_path)
+    if damaged:
+        raise SpecError(
+            f"{where} has damaged metadata ({', '.join(damaged)}): expected "
+            f"`survey verify {old_path} --repair` first"
+        )
+    return group, attrs
+
+
+def _axis_maps(new: Spec, old: Spec):
+    """(maps, fixed, whole), see ReusePlan: `_match`'s maps with a sweep axis matched
+    only whole; _NoMatch when an input differs or OLD sweeps an axis NEW does not."""
+    maps, fixed = _match(new, old)
+    method = METHODS[new.method]
+    whole = frozenset(a for a in new.grid if a in method.sequential_axes)
+    for a in whole:  # a sweep's history: the whole axis, in order, or nothing
+        if not (a in old.grid and _same(new.grid[a], old.grid[a])):
+            maps[a] = np.full(len(new.grid[a]), -1)
+    if any(a in method.sequential_axes and a not in whole for a in old.grid):
+        raise _NoMatch("it sweeps an axis this spec does not (another sweep history)")
+    return maps, fixed, whole
+
+
 def _none(plan: ReusePlan, reason: str) -> ReusePlan:
     return ReusePlan(
         store=plan.store, spec_name=plan.spec_name, spec_hash=plan.spec_hash, reason=reason
@@ -158,18 +174,7 @@ def _old_spec(attrs: dict, new: Spec) -> Spec | None:
     origins = json.loads(attrs.get("system_origins", "{}"))
     attempts = [None]
     for prefer_new in (True, False):
-        definitions = {}
-        for name, origin in origins.items():
-            if prefer_new and name in new.systems:
-                definitions[name] = new.systems[name]
-                continue
-            try:
-                if origin.startswith("preset "):
-                    definitions[name] = system_definition(origin.removeprefix("preset "))
-                elif origin.endswith(".toml"):
-                    definitions[name] = load_system(origin)
-            except SystemFileError:
-                pass
+        definitions = _definitions(origins, new, prefer_new)
         if len(definitions) == len(origins):
             attempts.append(definitions)
     for definitions in attempts:
@@ -182,6 +187,24 @@ def _old_spec(attrs: dict, new: Spec) -> Spec | None:
         if old.hash == attrs["spec_hash"]:
             return old
     return None
+
+
+def _definitions(origins: dict, new: Spec, prefer_new: bool) -> dict:
+    """The system definitions of OLD's `origins` (name -> "preset NAME" or a system
+    file) that can be had: NEW's under the same name first when `prefer_new`."""
+    definitions = {}
+    for name, origin in origins.items():
+        if prefer_new and name in new.systems:
+            definitions[name] = new.systems[name]
+            continue
+        try:
+            if origin.startswith("preset "):
+                definitions[name] = system_definition(origin.removeprefix("preset "))
+            elif origin.endswith(".toml"):
+                definitions[name] = load_system(origin)
+        except SystemFileError:
+            pass
+    return definitions
 
 
 def _same_setup(new: Spec, old: Spec, attrs: dict, group) -> str:
@@ -337,7 +360,6 @@ def compute_reusing(plan: ReusePlan, spec, values: dict, region, chunks, state=N
     except Exception:  # noqa: BLE001 - a damaged chunk of OLD: compute instead
         return method.compute(spec, values, state), 0
     vector = [i for i, a in enumerate(axes) if method.is_vector(spec, a)]
-    groups = [i for i in range(len(axes)) if i not in vector]
     for i in vector:
         if axes[i] in plan.whole and len(values[axes[i]]) != len(plan.maps[axes[i]]):
             ok = ok & _whole_sweep_ok(old, plan, axes, match, matched, i)
@@ -347,31 +369,41 @@ def compute_reusing(plan: ReusePlan, spec, values: dict, region, chunks, state=N
     if not group_ok.any():
         return method.compute(spec, values, state), 0
     result = method.empty(spec, values, POINT_PENDING)
-    index = np.ix_(*(matched[a] for a in axes))
     try:
-        for name, target in result.outputs.items():
-            copied = _read(old[name], plan, axes, match, matched)
-            where = np.reshape(group_ok, group_ok.shape + (1,) * (copied.ndim - group_ok.ndim))
-            target[index] = np.where(where, copied, target[index])
+        _copy(result, old, plan, axes, match, matched, group_ok)
     except Exception:  # noqa: BLE001 - as above
         return method.compute(spec, values, state), 0
-    result.status[index] = np.where(group_ok, POINT_OK, result.status[index])
-    copied_points = int(np.broadcast_to(group_ok, ok.shape).sum())
     if plan.whole & set(axes) and _segmented(plan, axes, chunks):
         # A segment copied whole carries OLD's end state for the next segment.
         result.state = _old_state(plan, old, axes, match, region)
         if result.state is None:
             return method.compute(spec, values, state), 0
+    groups = [i for i in range(len(axes)) if i not in vector]
     for piece in _pieces(axes, values, matched, group_ok, groups):
         sub = method.compute(spec, {a: values[a][piece[a]] for a in axes}, state)
-        index = np.ix_(*(piece[a] for a in axes))
-        for name, target in result.outputs.items():
-            target[index] = sub.outputs[name]
-        result.status[index] = sub.status
-        result.messages.extend(sub.messages)
-        if sub.state is not None:
-            result.state = sub.state
-    return result, copied_points
+        _put(result, sub, np.ix_(*(piece[a] for a in axes)))
+    return result, int(np.broadcast_to(group_ok, ok.shape).sum())
+
+
+def _copy(result, old, plan: ReusePlan, axes, match, matched, group_ok) -> None:
+    """OLD's outputs into `result` at the matched points of every group copied, and
+    their status done."""
+    index = np.ix_(*(matched[a] for a in axes))
+    for name, target in result.outputs.items():
+        copied = _read(old[name], plan, axes, match, matched)
+        where = np.reshape(group_ok, group_ok.shape + (1,) * (copied.ndim - group_ok.ndim))
+        target[index] = np.where(where, copied, target[index])
+    result.status[index] = np.where(group_ok, POINT_OK, result.status[index])
+
+
+def _put(result, sub, index) -> None:
+    """The computed points `sub` into `result` at `index` (an open mesh)."""
+    for name, target in result.outputs.items():
+        target[index] = sub.outputs[name]
+    result.status[index] = sub.status
+    result.messages.extend(sub.messages)
+    if sub.state is not None:
+        result.state = sub.state
 
 
 def _segmented(plan, axes, chunks) -> bool:

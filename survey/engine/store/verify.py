@@ -29,30 +29,21 @@ import zarr
 
 from survey.errors import DamagedStore
 
-from .blocks import BlockLayout
-from .store import (
+from ..blocks import BlockLayout
+from .format import (
+    BLOCK_ARRAYS,
     BLOCK_PENDING,
     FINISHED,
     array_facts,
     block_axes,
     chunk_checksum,
     chunk_key,
-    damaged_metadata,
     parse_json,
+    require_attrs,
     results_version,
 )
-from .storeread import require_attrs
 
-__all__ = ["Damage", "refuse_damaged", "repair", "verify"]
-
-_BLOCK_ARRAYS = (
-    "block_status",
-    "block_failed_points",
-    "block_error",
-    "block_seconds",
-    "block_lease",
-    "block_checksum",
-)
+__all__ = ["Damage", "damaged_metadata", "refuse_damaged", "repair", "verify"]
 
 
 @dataclass
@@ -75,6 +66,16 @@ class Damage:
     @property
     def ok(self) -> bool:
         return not (self.metadata or self.blocks or self.arrays or self.block_arrays)
+
+
+def damaged_metadata(path) -> list[str]:
+    """Names of the metadata documents that do not parse ("" is the root group)."""
+    path = Path(path)
+    bad = [] if parse_json(path / "zarr.json") is not None else [""]
+    for folder in sorted(p for p in path.iterdir() if p.is_dir()):
+        if parse_json(folder / "zarr.json") is None:
+            bad.append(folder.name)
+    return bad
 
 
 def _chunk_files(folder: Path, meta: dict, region: tuple) -> list[Path]:
@@ -113,13 +114,20 @@ class _Reader:
         self.arrays = {name: group[name] for name in metas}
         self._whole: dict = {}
 
-    def read(self, name: str, region: tuple) -> tuple[np.ndarray | None, str | None]:
-        """(values of `region` of array `name`, None) or (None, what is wrong)."""
+    def present(self, name: str, region: tuple) -> str | None:
+        """What is wrong with the files of the chunks of `region` of array `name`."""
         files = _chunk_files(self.path / name, self.metas[name], region)
         if not all(f.exists() for f in files):
-            return None, "missing chunk"
+            return "missing chunk"
         if not all(f.is_file() for f in files):
-            return None, "a chunk is not a file"
+            return "a chunk is not a file"
+        return None
+
+    def read(self, name: str, region: tuple) -> tuple[np.ndarray | None, str | None]:
+        """(values of `region` of array `name`, None) or (None, what is wrong)."""
+        problem = self.present(name, region)
+        if problem:
+            return None, problem
         array = self.arrays[name]
         region = region + (slice(None),) * (array.ndim - len(region))
         if name not in self._whole:
@@ -146,8 +154,13 @@ def _manifest_problems(attrs: dict, metas: dict) -> list[tuple[str, bool, str]]:
     return problems
 
 
-def verify(path) -> Damage:
-    """Check the store at `path` (metadata, arrays, then every finished block)."""
+def verify(path, chunks: bool = True) -> Damage:
+    """Check the store at `path` (metadata, arrays, then every finished block).
+
+    chunks: False leaves the values of the chunks of the grid arrays (outputs, point
+    status) unread: their files are checked to be there, and `read.open_store`
+    checks each against its block's record as it is loaded.
+    """
     path = Path(path)
     damage = Damage(metadata=damaged_metadata(path))
     if damage.metadata:
@@ -179,35 +192,33 @@ def verify(path) -> Damage:
     grid = [
         n for n, m in metas.items() if axes and m.get("dimension_names", [])[: len(axes)] == axes
     ]
-    for name in sorted(set(metas) - set(grid) - set(_BLOCK_ARRAYS) - {"sweep_state"}):
+    for name in sorted(set(metas) - set(grid) - set(BLOCK_ARRAYS) - {"sweep_state"}):
         array = reader.arrays[name]  # coordinates and system quantities, of the template
         region = (slice(0, array.shape[0]),) if array.ndim else ()
         _, problem = reader.read(name, region)
         if problem:
             damage.arrays.append(f"{name}: {problem}")
-    _check_blocks(reader, attrs, layout, grid, damage)
+    _check_blocks(reader, attrs, layout, (grid, chunks), damage)
     return damage
 
 
 def _check_blocks(reader, attrs, layout, grid, damage) -> None:
-    spec_hash = attrs["spec_hash"]
-    generations = {int(g) for g in str(attrs.get("lease_generations", "")).split()}
+    """Judge every block: pending ones are counted, finished ones checked (their
+    entries, their chunks of the grid arrays, their checksum record and lease).
+    grid: (the grid arrays, whether their chunks are read or only found)."""
     recorded = (
         reader.arrays["block_checksum"].attrs["arrays"].split()
         if "block_checksum" in reader.metas
         else []
     )
-    per_block = [n for n in (*_BLOCK_ARRAYS, "sweep_state") if n in reader.metas]
+    binding = (
+        recorded,
+        attrs["spec_hash"],
+        {int(g) for g in str(attrs.get("lease_generations", "")).split()},
+    )
+    per_block = [n for n in (*BLOCK_ARRAYS, "sweep_state") if n in reader.metas]
     for block in range(layout.n_blocks):
-        entry = (slice(block, block + 1),)
-        reasons, values = [], {}
-        for name in per_block:
-            values[name], problem = reader.read(name, entry)
-            if name == "block_status" and problem == "missing chunk":
-                # never committed (or its commit mark lost): pending, a rerun computes it
-                values[name], problem = np.zeros(1, np.int8), None
-            if problem:
-                reasons.append(f"{name}: {problem}")
+        values, reasons = _block_entries(reader, block, per_block)
         status = values["block_status"]
         if status is None:  # its commit mark does not decode: judged damaged
             damage.blocks[block] = reasons
@@ -216,21 +227,59 @@ def _check_blocks(reader, attrs, layout, grid, damage) -> None:
             damage.pending_blocks += 1  # not written yet: a plain rerun computes it
             continue
         damage.checked_blocks += 1
-        for name in grid:
-            values[name], problem = reader.read(name, layout.region(block))
-            if problem:
-                reasons.append(f"{name}: {problem}")
-        if recorded and not reasons:
-            reasons += _record_problems(reader.arrays, block, layout, recorded, values, spec_hash)
-        if generations and "block_lease" in values and not reasons:
-            written = int(values["block_lease"][0])
-            if written not in generations:
-                reasons.append(
-                    f"written under lease generation {written}, not one of this store's "
-                    "(a task of another run wrote it after the store was taken over)"
-                )
+        reasons += _grid_problems(reader, layout.region(block), values, *grid)
+        if not reasons:
+            reasons = _binding_problems(reader.arrays, block, layout, values, binding)
         if reasons:
             damage.blocks[block] = reasons
+
+
+def _grid_problems(reader, region, values: dict, grid, chunks: bool) -> list[str]:
+    """What is wrong with a finished block's chunks of the grid arrays: with `chunks`,
+    their values are read into `values` (then compared with the block's record), else
+    only their files are found."""
+    problems = []
+    for name in grid:
+        if chunks:
+            values[name], problem = reader.read(name, region)
+        else:
+            problem = reader.present(name, region)
+        if problem:
+            problems.append(f"{name}: {problem}")
+    return problems
+
+
+def _block_entries(reader, block: int, names) -> tuple[dict, list]:
+    """(values, problems) of block `block`'s entries of the arrays along `block`."""
+    entry = (slice(block, block + 1),)
+    values, reasons = {}, []
+    for name in names:
+        values[name], problem = reader.read(name, entry)
+        if name == "block_status" and problem == "missing chunk":
+            # never committed (or its commit mark lost): pending, a rerun computes it
+            values[name], problem = np.zeros(1, np.int8), None
+        if problem:
+            reasons.append(f"{name}: {problem}")
+    return values, reasons
+
+
+def _binding_problems(arrays, block, layout, values, binding) -> list[str]:
+    """How a finished block's readable chunks differ from its checksum record, or
+    else how its lease differs from the store's; binding: (recorded arrays, spec
+    hash, lease generations)."""
+    recorded, spec_hash, generations = binding
+    if recorded:
+        problems = _record_problems(arrays, block, layout, recorded, values, spec_hash)
+        if problems:
+            return problems
+    if generations and "block_lease" in values:
+        written = int(values["block_lease"][0])
+        if written not in generations:
+            return [
+                f"written under lease generation {written}, not one of this store's "
+                "(a task of another run wrote it after the store was taken over)"
+            ]
+    return []
 
 
 def _record_problems(arrays, block, layout, recorded, values, spec_hash) -> list[str]:
@@ -263,10 +312,11 @@ def _dims(array) -> list:
     return list(array.metadata.dimension_names or ())
 
 
-def refuse_damaged(path) -> None:
-    """Raise DamagedStore, naming the first problems, when verify finds `path` damaged."""
+def refuse_damaged(path, chunks: bool = True) -> None:
+    """Raise DamagedStore, naming the first problems, when verify finds `path` damaged
+    (chunks: as for `verify`)."""
     try:
-        damage = verify(path)
+        damage = verify(path, chunks)
     except (KeyError, TypeError, ValueError, OSError, zarr.errors.BaseZarrError) as err:
         raise DamagedStore(
             f"STORE {str(path)!r} cannot be checked ({type(err).__name__}: {err}): expected "

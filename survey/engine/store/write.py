@@ -19,67 +19,60 @@ import shutil
 import subprocess
 import tomllib
 import warnings
-import zlib
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 import zarr
-from zarr.codecs import BloscCodec, Crc32cCodec
 
 from survey.errors import StoreMismatch
 
-from .. import __version__
-from ..gears.names import SYSTEM_AXIS
-from ..gears.schema import PARAMETERS
-from ..spec.duty import LOAD_CASE
-from ..spec.sampling import SAMPLE
-from .blocks import BlockLayout
-from .lock import check_lease
-from .methods import POINT_FAILED, POINT_OK, POINT_PENDING, BlockResult
-from .systems import system_variables
+from ... import __version__
+from ...gears.names import SYSTEM_AXIS
+from ...gears.schema import PARAMETERS
+from ...spec.duty import LOAD_CASE
+from ..blocks import BlockLayout
+from ..lock import check_lease
+from ..methods import BlockResult
+from ..systems import system_variables
+from .format import (
+    BLOCK_DONE,
+    BLOCK_FAILED,
+    BLOCK_MEANINGS,
+    BLOCK_PARTIAL,
+    BLOCK_PENDING,
+    CHECKSUM,
+    CODECS,
+    POINT_FAILED,
+    POINT_OK,
+    POINT_PENDING,
+    RESULTS_VERSION,
+    SAMPLE,
+    array_facts,
+    chunk_checksum,
+    chunk_key,
+    parse_json,
+    recorded_names,
+    results_version,
+    stored_names,
+)
+from .read import is_store_folder
+from .verify import damaged_metadata
 
 __all__ = [
-    "BLOCK_DONE",
-    "BLOCK_FAILED",
-    "BLOCK_PARTIAL",
-    "BLOCK_PENDING",
-    "RESULTS_VERSION",
-    "block_axes",
     "check_replaceable",
-    "chunk_checksum",
-    "chunk_key",
+    "consolidate",
+    "create_groups",
     "create_store",
-    "failure_totals",
     "finish_store",
     "open_store_for",
-    "read_block_status",
-    "read_state",
     "record_lease",
-    "results_version",
+    "set_attrs",
     "state_width",
+    "version_refusal",
     "write_block",
 ]
 
-# Bump whenever the same spec gives different numbers (the spec hash covers only what
-# the spec states: a change of the physics under it leaves the hash as it was). A store
-# of another results version is not resumed, and --reuse copies nothing from it. Stores
-# without the attr are version 1. 2: the mesh stiffness source and TPM model 2 changed.
-RESULTS_VERSION = 2
-
-BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED = 0, 1, 2, 3
-COMPRESSOR = BloscCodec(cname="lz4", clevel=5, shuffle="shuffle")
-# Every chunk carries a CRC-32C of its bytes: damage is found on read, never returned
-# as numbers. Chunks are written even when they hold only the fill value (zarr skips
-# those by default), so a missing chunk of a finished block is always damage.
-CHECKSUM = Crc32cCodec()
-CODECS = [COMPRESSOR, CHECKSUM]
-BLOCK_MEANINGS = "pending done done_with_failed_points failed"
-FINISHED = (BLOCK_DONE, BLOCK_PARTIAL)  # not computed again on resume
-# Per block, what is bound to the block by a checksum record (see chunk_checksum): all
-# it writes but its compute time, its lease generation (both differ from run to run)
-# and the records themselves.
-_UNRECORDED = ("block_seconds", "block_checksum", "block_lease")
 # always listed; the package's declared runtime dependencies are added to them
 _DEPENDENCIES = ("numpy", "scipy", "dask", "distributed", "xarray", "zarr")
 
@@ -146,12 +139,6 @@ def _dependencies() -> list[str]:
     return sorted(set(names) | set(_DEPENDENCIES), key=str.lower)
 
 
-def block_axes(attrs: dict) -> list[str]:
-    """The store's block axes (a space-separated string; a list in older stores)."""
-    axes = attrs["block_axes"]
-    return axes.split() if isinstance(axes, str) else list(axes)
-
-
 def _versions() -> dict:
     found = {"python": platform.python_version()}
     for name in _dependencies():
@@ -186,17 +173,31 @@ def _axis_attrs(name: str) -> dict:
 
 
 def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
-    import dask.array as da  # lazy variables: the template is written without data
+    """The empty store as a Dataset of lazy variables: coordinates, system quantities,
+    outputs, point status and the block records, with the root attrs."""
+    coords = _coordinates(spec, method)
+    data = _system_data(spec, coords)
+    data.update(_output_data(spec, method, layout))
+    data.update(_status_data(spec, layout))
+    data.update(_block_records(spec, method, layout))
+    return xr.Dataset(data, coords=coords, attrs=_root_attrs(spec, layout))
 
-    axes = list(spec.grid)
+
+def _coordinates(spec, method) -> dict:
+    """The grid axes, the sampled parameters row by row and the method's coordinates."""
     coords = {a: xr.Variable(a, np.asarray(v), attrs=_axis_attrs(a)) for a, v in spec.grid.items()}
     for name, values in spec.sample.items():  # the sampled parameters, row by row
         coords[name] = xr.Variable(SAMPLE, values, attrs=_axis_attrs(name))
-    extra = method.extra_coords(spec)
-    for dim, values in extra.items():
+    for dim, values in method.extra_coords(spec).items():
         coords[dim] = xr.Variable(dim, values, attrs=_axis_attrs(dim))
     for name, (dims, values, attrs) in method.coordinates(spec).items():
         coords[name] = xr.Variable(dims, values, attrs=attrs)
+    return coords
+
+
+def _system_data(spec, coords: dict) -> dict:
+    """The resolved systems' quantities; a dimension of theirs that is no coordinate
+    yet is added to `coords`, numbered from 1."""
     data = {}
     for name, (dims, values, attrs) in system_variables(spec).items():
         data[name] = xr.Variable(dims, values, attrs=attrs)
@@ -205,6 +206,14 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
                 coords[dim] = xr.Variable(
                     dim, np.arange(1, values.shape[dims.index(dim)] + 1), attrs=_axis_attrs(dim)
                 )
+    return data
+
+
+def _output_data(spec, method, layout: BlockLayout) -> dict:
+    """The method's numeric outputs, NaN, chunked exactly like the blocks."""
+    import dask.array as da  # lazy variables: the template is written without data
+
+    axes, extra, data = list(spec.grid), method.extra_coords(spec), {}
     for out in method.outputs_for(spec):
         if out.dtype == "str":
             continue  # variable-length strings are created with zarr directly (see below)
@@ -215,32 +224,49 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
             da.full(shape, np.nan, chunks=chunks, dtype=out.dtype),
             attrs={"units": out.units, "long_name": out.long_name},
         )
-    data["point_status"] = xr.Variable(
-        axes,
-        da.zeros(spec.shape, chunks=layout.chunks, dtype=np.int8),
-        attrs={
-            "units": "1",
-            "long_name": "status of each design point",
-            "flag_values": [POINT_PENDING, POINT_OK, POINT_FAILED],
-            "flag_meanings": "pending ok failed",
-        },
-    )
+    return data
+
+
+def _status_data(spec, layout: BlockLayout) -> dict:
+    """The status of each point and of each block, and each block's failed points."""
+    import dask.array as da
+
     n = layout.n_blocks
-    data["block_status"] = xr.Variable(
-        "block",
-        da.zeros(n, chunks=1, dtype=np.int8),
-        attrs={
-            "units": "1",
-            "long_name": "status of each block (task)",
-            "flag_values": [BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED],
-            "flag_meanings": BLOCK_MEANINGS,
-        },
-    )
-    data["block_failed_points"] = xr.Variable(
-        "block",
-        da.zeros(n, chunks=1, dtype=np.int64),
-        attrs={"units": "1", "long_name": "failed design points in each block"},
-    )
+    return {
+        "point_status": xr.Variable(
+            list(spec.grid),
+            da.zeros(spec.shape, chunks=layout.chunks, dtype=np.int8),
+            attrs={
+                "units": "1",
+                "long_name": "status of each design point",
+                "flag_values": [POINT_PENDING, POINT_OK, POINT_FAILED],
+                "flag_meanings": "pending ok failed",
+            },
+        ),
+        "block_status": xr.Variable(
+            "block",
+            da.zeros(n, chunks=1, dtype=np.int8),
+            attrs={
+                "units": "1",
+                "long_name": "status of each block (task)",
+                "flag_values": [BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED],
+                "flag_meanings": BLOCK_MEANINGS,
+            },
+        ),
+        "block_failed_points": xr.Variable(
+            "block",
+            da.zeros(n, chunks=1, dtype=np.int64),
+            attrs={"units": "1", "long_name": "failed design points in each block"},
+        ),
+    }
+
+
+def _block_records(spec, method, layout: BlockLayout) -> dict:
+    """Per block: the end state of a sweep segment (when a sweep is cut), the compute
+    time, the lease generation and the checksum record."""
+    import dask.array as da
+
+    n, data = layout.n_blocks, {}
     width = state_width(spec, method, layout)
     if width:
         data["sweep_state"] = xr.Variable(
@@ -277,7 +303,12 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
             "arrays": " ".join(recorded),
         },
     )
-    attrs = {
+    return data
+
+
+def _root_attrs(spec, layout: BlockLayout) -> dict:
+    """What the store holds and who wrote it: the spec, the release, the layout."""
+    return {
         "title": f"gear-survey {spec.name}",
         "Conventions": "CF-1.10",  # units and long_name per variable, flag_values/meanings
         "spec_name": spec.name,
@@ -292,17 +323,16 @@ def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
         "source_tree_modified": _source_modified(),
         "dependency_versions": json.dumps(_versions()),
         "created": _now(),
-        "block_axes": " ".join(axes),  # a string: netCDF holds no lists of strings
+        "block_axes": " ".join(spec.grid),  # a string: netCDF holds no lists of strings
         "block_chunks": list(layout.chunks),
         "n_points": spec.size,
         "sampling": json.dumps(spec.sampling),
-        "n_blocks": n,
+        "n_blocks": layout.n_blocks,
         "runs": "[]",
         "results_version": RESULTS_VERSION,
         "lease_generations": "",  # of every run that wrote blocks (record_lease)
         "template_complete": 0,  # 0 / 1: netCDF has no boolean attributes
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def state_width(spec, method, layout: BlockLayout) -> int:
@@ -317,90 +347,12 @@ def state_width(spec, method, layout: BlockLayout) -> int:
     return 2 * max(9 + 3 * spec.base_system(name).n_planets for name in spec.system_names)
 
 
-def read_state(path, block: int) -> np.ndarray:
-    """The stored end state of block `block` (NaN if it has none)."""
-    return zarr.open_group(path, mode="r")["sweep_state"][block]
-
-
-def stored_names(method, spec) -> list[str]:
-    """Arrays a store of `method` and `spec` holds besides the coordinates."""
-    return [o.name for o in method.outputs_for(spec)] + [
-        "point_status",
-        "block_status",
-        "block_failed_points",
-        "block_seconds",
-        "block_error",
-        "block_lease",
-        "block_checksum",
-    ]
-
-
-def recorded_names(method, spec, width: int) -> list[str]:
-    """The arrays whose chunks of each block are bound to it by a checksum record."""
-    names = [n for n in stored_names(method, spec) if n not in _UNRECORDED]
-    return sorted(names + (["sweep_state"] if width else []))
-
-
-def results_version(attrs: dict) -> int:
-    """The results version of a store (1 for stores written before it was recorded)."""
-    return int(attrs.get("results_version", 1))
-
-
-def chunk_key(region: tuple, chunks: tuple, ndim: int) -> str:
-    """The zarr chunk key ("0/3/0") of the chunk that starts `region` (leading dims)."""
-    starts = [s.start or 0 for s in region] + [0] * (ndim - len(region))
-    return "/".join(str(i // c) for i, c in zip(starts, chunks, strict=True))
-
-
-def chunk_checksum(name: str, key: str, spec_hash: str, values) -> int:
-    """CRC-32 binding a chunk's values to their array, chunk key and spec: a chunk that
-    is moved, copied from another store or replaced no longer matches its record."""
-    values = np.asarray(values)
-    head = f"{name}\0{key}\0{spec_hash}\0{values.shape}\0"
-    if values.dtype.kind in "OUT":  # strings: StringDType, object or fixed width
-        head, data = head + "str\0", "\0".join(map(str, values.ravel())).encode()
-    else:
-        head, data = head + values.dtype.str + "\0", np.ascontiguousarray(values).tobytes()
-    return zlib.crc32(data, zlib.crc32(head.encode()))
-
-
 def record_lease(path, generation: int) -> None:
     """Add the lease `generation` to the store's own (before the run writes a block)."""
     with _quiet():
         group = zarr.open_group(path, mode="r+", use_consolidated=False)
         known = str(group.attrs.get("lease_generations", "")).split()
         group.attrs["lease_generations"] = " ".join([*known, str(generation)])
-
-
-def is_store_folder(path: Path) -> bool:
-    """Recognisably a gear-survey store, even with its root metadata damaged."""
-    return all((Path(path) / name).is_dir() for name in ("block_status", "point_status"))
-
-
-def damaged_metadata(path) -> list[str]:
-    """Names of the metadata documents that do not parse ("" is the root group)."""
-    path = Path(path)
-    bad = [] if parse_json(path / "zarr.json") is not None else [""]
-    for folder in sorted(p for p in path.iterdir() if p.is_dir()):
-        if parse_json(folder / "zarr.json") is None:
-            bad.append(folder.name)
-    return bad
-
-
-def array_facts(meta: dict) -> dict:
-    """dtype, shape and units of an array from its metadata document (zarr.json)."""
-    return {
-        "dtype": meta.get("data_type"),
-        "shape": meta.get("shape"),
-        "units": (meta.get("attributes") or {}).get("units"),
-    }
-
-
-def parse_json(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError, UnicodeDecodeError):
-        return None
 
 
 def create_store(path, spec, method, layout: BlockLayout) -> None:
@@ -488,22 +440,7 @@ def _resumable(path: Path, spec, overwrite: bool) -> bool:
     except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
         attrs = None
     if attrs is None or "spec_hash" not in attrs:
-        if path.is_dir() and not any(path.iterdir()):
-            return False  # an empty folder: nothing to lose
-        if is_store_folder(path):  # a store whose root metadata is damaged
-            # Nothing then says that gear-survey wrote it (a folder can look like a
-            # store), so it is never deleted here.
-            raise StoreMismatch(
-                f"--store {str(path)!r} looks like a gear-survey store, but its root "
-                "metadata (zarr.json) is damaged, so neither its spec nor its writer is "
-                "known (it is not deleted, even with --overwrite): expected a new path, or "
-                "the folder removed by hand if it is a store you no longer need"
-            )
-        # Never delete what this tool did not write, --overwrite or not.
-        raise StoreMismatch(
-            f"--store {str(path)!r} exists and is not a gear-survey store (it is not deleted, "
-            "even with --overwrite): expected a new path or an existing store"
-        )
+        return _not_a_store(path)
     if attrs["spec_hash"] != spec.hash:
         if overwrite:
             return False
@@ -515,6 +452,34 @@ def _resumable(path: Path, spec, overwrite: bool) -> bool:
         )
     if overwrite or not attrs.get("template_complete"):
         return False
+    _check_resumable(path, attrs)
+    return True
+
+
+def _not_a_store(path: Path) -> bool:
+    """False (write the store) for an empty folder; StoreMismatch for anything else
+    without a spec in its root attrs, which is never deleted."""
+    if path.is_dir() and not any(path.iterdir()):
+        return False  # an empty folder: nothing to lose
+    if is_store_folder(path):  # a store whose root metadata is damaged
+        # Nothing then says that gear-survey wrote it (a folder can look like a
+        # store), so it is never deleted here.
+        raise StoreMismatch(
+            f"--store {str(path)!r} looks like a gear-survey store, but its root "
+            "metadata (zarr.json) is damaged, so neither its spec nor its writer is "
+            "known (it is not deleted, even with --overwrite): expected a new path, or "
+            "the folder removed by hand if it is a store you no longer need"
+        )
+    # Never delete what this tool did not write, --overwrite or not.
+    raise StoreMismatch(
+        f"--store {str(path)!r} exists and is not a gear-survey store (it is not deleted, "
+        "even with --overwrite): expected a new path or an existing store"
+    )
+
+
+def _check_resumable(path: Path, attrs) -> None:
+    """StoreMismatch when a finished template of this spec cannot be resumed: another
+    results version, or damaged metadata."""
     if results_version(attrs) != RESULTS_VERSION:
         raise StoreMismatch(version_refusal(f"--store {str(path)!r}", attrs))
     damaged = damaged_metadata(path)
@@ -523,7 +488,6 @@ def _resumable(path: Path, spec, overwrite: bool) -> bool:
             f"--store {str(path)!r} has damaged metadata ({', '.join(damaged)}): expected "
             f"`survey verify {str(path)} --repair` first (or --overwrite to compute it again)"
         )
-    return True
 
 
 def check_replaceable(path: Path) -> None:
@@ -639,23 +603,6 @@ def _stored_dtype(array):
     return object if array.dtype.kind in "OUT" else array.dtype
 
 
-def read_block_status(path) -> tuple[np.ndarray, dict]:
-    """block_status and the store's attrs, reading nothing else."""
-    group = zarr.open_group(path, mode="r")
-    return group["block_status"][:], dict(group.attrs)
-
-
-def failure_totals(path) -> tuple[int, int, int]:
-    """(failed blocks, failed points, blocks not finished) recorded in the store."""
-    group = zarr.open_group(path, mode="r")
-    status = group["block_status"][:]
-    return (
-        int((status == BLOCK_FAILED).sum()),
-        int(group["block_failed_points"][:].sum()),
-        int((~np.isin(status, FINISHED)).sum()),
-    )
-
-
 def finish_store(path, run_record: dict) -> None:
     """Append a run record to attrs and refresh the consolidated metadata."""
     with _quiet():
@@ -665,3 +612,20 @@ def finish_store(path, run_record: dict) -> None:
         group.attrs["runs"] = json.dumps(runs)
         group.attrs["finished"] = run_record.get("finished", "")
         zarr.consolidate_metadata(path)
+
+
+def consolidate(path) -> None:
+    """Consolidated metadata, so that `xr.open_zarr` reads the store without a warning."""
+    with _quiet():
+        zarr.consolidate_metadata(path)
+
+
+def set_attrs(path, attrs: dict) -> None:
+    """Set root attrs of the store (or group) at `path`."""
+    zarr.open_group(path, mode="r+").attrs.update(attrs)
+
+
+def create_groups(path, *levels: str) -> None:
+    """The groups `levels` (paths below `path`) of a zarr hierarchy, where absent."""
+    for level in levels:
+        zarr.open_group(Path(path) / level, mode="a")
