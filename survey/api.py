@@ -48,7 +48,9 @@ def open_store(path, partial: bool = False):
     """The store at `path` as an xarray Dataset (lazy, as `xarray.open_zarr` gives it).
 
     Raises FileNotFoundError for a missing store and PartialStore for one with pending
-    points unless `partial` (then attrs["partial"] says how many are done).
+    points unless `partial` (then attrs["partial"] says how many are done); DamagedStore
+    for a damaged one, at once or, for a chunk of values that does not match its
+    block's checksum record, as that chunk is loaded.
     """
     return _open_store(path, partial)
 

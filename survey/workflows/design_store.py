@@ -10,7 +10,7 @@ import xarray as xr
 
 from ..engine.store.format import RESULTS_VERSION, parse_json, results_version
 from ..engine.store.read import read_attrs
-from ..engine.store.write import set_attrs, version_refusal
+from ..engine.store.write import set_attrs, version_refusal, write_dataset
 from ..errors import StoreMismatch
 from ..gears.schema import PARAMETERS
 from ..spec.model import Spec
@@ -155,7 +155,7 @@ def write_design(result: DesignResult, store: Path) -> None:
     store without it is an unfinished one."""
     data = objective_store(result)
     spec_hash = data.attrs.pop("spec_hash")
-    data.to_zarr(store, mode="w", consolidated=False)
+    write_dataset(data, store)
     set_attrs(store, {"spec_hash": spec_hash})
 
 
@@ -170,5 +170,5 @@ def write_check(result: DesignResult, store: Path) -> None:
     designs (group `check`) and the refinement's evaluations (group `refine`)."""
     write_recommendation(result, store)
     stored = result.check.drop_attrs(deep=False)
-    stored.to_zarr(store, group=CHECK_GROUP, mode="w", consolidated=False)
-    result.refinement.to_zarr(store, group=REFINE_GROUP, mode="w", consolidated=False)
+    write_dataset(stored, store, CHECK_GROUP)
+    write_dataset(result.refinement, store, REFINE_GROUP)

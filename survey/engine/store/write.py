@@ -71,6 +71,7 @@ __all__ = [
     "state_width",
     "version_refusal",
     "write_block",
+    "write_dataset",
 ]
 
 # always listed; the package's declared runtime dependencies are added to them
@@ -629,3 +630,9 @@ def create_groups(path, *levels: str) -> None:
     """The groups `levels` (paths below `path`) of a zarr hierarchy, where absent."""
     for level in levels:
         zarr.open_group(Path(path) / level, mode="a")
+
+
+def write_dataset(data: xr.Dataset, path, group: str | None = None) -> None:
+    """`data` as the store (or its `group`) at `path`, replacing what was there (a
+    store of the workflows, such as the design store, written whole)."""
+    data.to_zarr(path, group=group, mode="w", consolidated=False)
