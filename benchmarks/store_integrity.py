@@ -81,7 +81,7 @@ def main() -> None:
         values = {a: v[s] for (a, v), s in zip(spec.grid.items(), layout.region(0), strict=True)}
         result = method.compute(spec, values)
         fenced, plain, checked, loaded = [], [], [], []
-        opened = {"cheap": [], "whole": [], "cheap, loaded": [], "whole, loaded": []}
+        opened = {"cheap": [], "whole": [], "cheap, loaded": [], "whole, loaded": [], "xr": []}
         with StoreLock(store) as lease:
             for _ in range(REPEATS):  # interleaved: both see the same machine state
                 fenced.append(
@@ -96,6 +96,7 @@ def main() -> None:
             checked.append(timed(lambda: verify(store)))
             loaded.append(timed(lambda: xr.open_zarr(store).load()))
             opened["cheap"].append(timed(lambda: open_store(intact)))
+            opened["xr"].append(timed(lambda: xr.open_zarr(intact)))
             opened["whole"].append(timed(lambda: open_store(intact, whole=True)))
             opened["cheap, loaded"].append(timed(lambda: open_store(intact).load()))
             opened["whole, loaded"].append(timed(lambda: open_store(intact, whole=True).load()))
@@ -116,7 +117,10 @@ def main() -> None:
             f"{v / r:.2f} |",
             f"| open_store: chunks checked as they load / whole verify first | "
             f"{o['cheap']:.3f} | {o['whole']:.3f} | {o['cheap'] / o['whole']:.2f} |",
-            f"| open_store and load every value: the same two | {o['cheap, loaded']:.3f} | "
+            f"| open_store, chunks checked as they load / xarray.open_zarr alone | "
+            f"{o['cheap']:.3f} | {o['xr']:.3f} | {o['cheap'] / o['xr']:.2f} |",
+            "| open_store and load every value: checked as they load / whole verify first | "
+            f"{o['cheap, loaded']:.3f} | "
             f"{o['whole, loaded']:.3f} | {o['cheap, loaded'] / o['whole, loaded']:.2f} |",
         ]
     )

@@ -1,5 +1,6 @@
-"""Reading a store: `open_store` gives it as an xarray Dataset once it is known to be
-intact, refusing a partial one unless asked; the guarded reads around it turn what
+"""Reading a store: `open_store` gives it as an xarray Dataset once its metadata,
+arrays and block records are intact, each chunk of values checked as it loads, and
+refuses a partial one unless asked; the guarded reads around it turn what
 breaks while a command reads a store (truncated or missing metadata, a missing
 array or attribute, a chunk that fails its checksum) into `UnreadableStore`, whose
 message names the store and, where it can be known, the damaged file, array or key.
@@ -170,17 +171,18 @@ def _checked_on_load(path, ds: xr.Dataset) -> xr.Dataset:
     checked = {}
     for column, name in enumerate(record.attrs["arrays"].split()):
         if axes and name in ds and ds[name].dims[: len(axes)] == axes:
-            data = da.map_blocks(
-                _check_chunk, ds[name].data, name, column, context, dtype=ds[name].dtype
-            )
+            array = ds[name].data
+            meta = np.empty((0,) * array.ndim, dtype=array.dtype)  # not found by a trial call
+            data = da.map_blocks(_check_chunk, array, name, column, context, meta=meta)
             checked[name] = ds[name].copy(data=data)
     return ds.assign(checked)
 
 
-def _check_chunk(values, name: str, column: int, context: dict, block_info=None):
-    """`values`, one chunk of array `name`, once it matches its block's record (a
-    pending block has none: its values are the template's)."""
-    location = block_info[0]["chunk-location"]
+def _check_chunk(values, name: str, column: int, context: dict, block_id=None):
+    """`values`, one chunk of array `name` (at `block_id` in the chunk grid), once it
+    matches its block's record (a pending block has none: its values are the
+    template's)."""
+    location = block_id
     block = int(np.ravel_multi_index(location[: len(context["counts"])], context["counts"]))
     if context["status"][block] in FINISHED:
         key = "/".join(map(str, location))

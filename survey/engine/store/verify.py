@@ -104,6 +104,19 @@ def _read(array, region) -> tuple[np.ndarray | None, str | None]:
 _WHOLE_BYTES = 256 * 2**20  # arrays up to this size are read at once, not block by block
 
 
+class _Arrays(dict):
+    """The arrays of a zarr group by name, each opened when first asked for (opening
+    one reads its metadata)."""
+
+    def __init__(self, group):
+        super().__init__()
+        self.group = group
+
+    def __missing__(self, name: str):
+        self[name] = self.group[name]
+        return self[name]
+
+
 class _Reader:
     """Chunks of a store's arrays, checked as files first, then read: each array at
     once when it is small enough and decodes whole (zarr reads its chunks
@@ -111,7 +124,7 @@ class _Reader:
 
     def __init__(self, path: Path, group, metas: dict):
         self.path, self.metas = path, metas
-        self.arrays = {name: group[name] for name in metas}
+        self.arrays = _Arrays(group)
         self._whole: dict = {}
 
     def present(self, name: str, region: tuple) -> str | None:
@@ -158,8 +171,9 @@ def verify(path, chunks: bool = True) -> Damage:
     """Check the store at `path` (metadata, arrays, then every finished block).
 
     chunks: False leaves the values of the chunks of the grid arrays (outputs, point
-    status) unread: their files are checked to be there, and `read.open_store`
-    checks each against its block's record as it is loaded.
+    status), the coordinates and the system quantities unread: their files are
+    checked to be there, their CRC-32C as they are read, and `read.open_store`
+    checks each chunk of a grid array against its block's record as it is loaded.
     """
     path = Path(path)
     damage = Damage(metadata=damaged_metadata(path))
@@ -193,9 +207,10 @@ def verify(path, chunks: bool = True) -> Damage:
         n for n, m in metas.items() if axes and m.get("dimension_names", [])[: len(axes)] == axes
     ]
     for name in sorted(set(metas) - set(grid) - set(BLOCK_ARRAYS) - {"sweep_state"}):
-        array = reader.arrays[name]  # coordinates and system quantities, of the template
-        region = (slice(0, array.shape[0]),) if array.ndim else ()
-        _, problem = reader.read(name, region)
+        shape = metas[name]["shape"]  # coordinates and system quantities, of the template
+        region = (slice(0, shape[0]),) if shape else ()
+        # unread, their CRC-32C checks them as they are read (no record binds them)
+        problem = reader.read(name, region)[1] if chunks else reader.present(name, region)
         if problem:
             damage.arrays.append(f"{name}: {problem}")
     _check_blocks(reader, attrs, layout, (grid, chunks), damage)
