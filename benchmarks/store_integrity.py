@@ -2,11 +2,7 @@
 records and lease fences (`write_block` now) against the same arrays written with
 plain zarr writes (the block's writes without records and fences, as before), and
 `survey verify` of a whole store against reading every value of it once
-(`xarray.open_zarr(...).load()`), and `open_store` as the Python API opens a store
-(the records, the manifest and the chunk files checked; each chunk's values against
-its block's record as it loads) against opening it after a whole verify (as the
-commands do, and `open_store` did before), alone and with every value loaded; side by
-side in one run on the same store.
+(`xarray.open_zarr(...).load()`), side by side in one run on the same store.
 
 The store is a perturbation survey of system 1 over 8 mesh stiffnesses of 5 blocks
 (the engine's own layout). Run: python benchmarks/store_integrity.py
@@ -30,7 +26,6 @@ from survey.engine.lock import StoreLock
 from survey.engine.methods import METHODS
 from survey.engine.run import prepare, run_survey
 from survey.engine.store.format import BLOCK_DONE
-from survey.engine.store.read import open_store
 from survey.engine.store.verify import verify
 from survey.engine.store.write import write_block
 from survey.spec.model import Spec
@@ -75,13 +70,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         store = Path(tmp) / "bench.zarr"
         run_survey(spec, store, "synchronous", progress=False, log=io.StringIO())
-        intact = Path(tmp) / "intact.zarr"  # the block writes below use a foreign lease
-        shutil.copytree(store, intact)
         layout = prepare(spec, store)[1]
         values = {a: v[s] for (a, v), s in zip(spec.grid.items(), layout.region(0), strict=True)}
         result = method.compute(spec, values)
         fenced, plain, checked, loaded = [], [], [], []
-        opened = {"cheap": [], "whole": [], "cheap, loaded": [], "whole, loaded": [], "xr": []}
         with StoreLock(store) as lease:
             for _ in range(REPEATS):  # interleaved: both see the same machine state
                 fenced.append(
@@ -95,15 +87,9 @@ def main() -> None:
         for _ in range(REPEATS):
             checked.append(timed(lambda: verify(store)))
             loaded.append(timed(lambda: xr.open_zarr(store).load()))
-            opened["cheap"].append(timed(lambda: open_store(intact)))
-            opened["xr"].append(timed(lambda: xr.open_zarr(intact)))
-            opened["whole"].append(timed(lambda: open_store(intact, whole=True)))
-            opened["cheap, loaded"].append(timed(lambda: open_store(intact).load()))
-            opened["whole, loaded"].append(timed(lambda: open_store(intact, whole=True).load()))
         shutil.rmtree(store)
     w, p = statistics.median(fenced), statistics.median(plain)
     v, r = statistics.median(checked), statistics.median(loaded)
-    o = {k: statistics.median(t) for k, t in opened.items()}
     body = "\n".join(
         [
             f"A perturbation store of {spec.size:,} points in {layout.n_blocks} blocks "
@@ -115,13 +101,6 @@ def main() -> None:
             f"{w / p:.2f} |",
             f"| verify the store / read every value once (xarray load) | {v:.3f} | {r:.3f} | "
             f"{v / r:.2f} |",
-            f"| open_store: chunks checked as they load / whole verify first | "
-            f"{o['cheap']:.3f} | {o['whole']:.3f} | {o['cheap'] / o['whole']:.2f} |",
-            f"| open_store, chunks checked as they load / xarray.open_zarr alone | "
-            f"{o['cheap']:.3f} | {o['xr']:.3f} | {o['cheap'] / o['xr']:.2f} |",
-            "| open_store and load every value: checked as they load / whole verify first | "
-            f"{o['cheap, loaded']:.3f} | "
-            f"{o['whole, loaded']:.3f} | {o['cheap, loaded'] / o['whole, loaded']:.2f} |",
         ]
     )
     write_section("Store integrity: chunk records, fences and verify", body)

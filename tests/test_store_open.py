@@ -12,9 +12,10 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 import zarr
-from engine_helpers import run_here, values_equal, write
+from engine_helpers import run_here, write
 
 import survey
 from survey.engine.store.read import open_store
@@ -53,11 +54,11 @@ def _chunks(store: Path, name: str) -> list[Path]:
 
 
 def test_the_values_open_store_gives_are_the_stored_ones(intact):
-    ds = open_store(intact).load()
+    ds = open_store(intact).load()  # NaN equals NaN here: both sides read one store
     group = zarr.open_group(intact, mode="r")
     assert ds.attrs["n_blocks"] == 4  # the layout the damage cases below rely on
     for name in ds.data_vars:
-        assert values_equal(ds[name].values, group[name][...]), name
+        np.testing.assert_array_equal(ds[name].values, group[name][...], err_msg=name)
 
 
 def test_a_chunk_copied_over_its_neighbour_is_found_as_it_loads(intact, tmp_path):
