@@ -109,7 +109,8 @@ def one_worker(spec_text: str, tmp: Path) -> dict:
     compute (block_seconds) and write (write_block alone) per block [s]."""
     from survey.engine.run import run_block, warm_up
     from survey.engine.schedulers import open_executor
-    from survey.engine.store import BLOCK_DONE, create_store, write_block
+    from survey.engine.store.format import BLOCK_DONE
+    from survey.engine.store.write import create_store, write_block
 
     spec = parse_spec(spec_text)
     method = METHODS[spec.method]

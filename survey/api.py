@@ -14,8 +14,8 @@ import os
 import warnings
 from pathlib import Path
 
-from .analysis.report import open_store as _open_store
 from .engine.run import run_survey
+from .engine.store.read import open_store as _open_store
 from .errors import SpecError
 from .spec.model import Spec, load_spec
 
@@ -48,7 +48,9 @@ def open_store(path, partial: bool = False):
     """The store at `path` as an xarray Dataset (lazy, as `xarray.open_zarr` gives it).
 
     Raises FileNotFoundError for a missing store and PartialStore for one with pending
-    points unless `partial` (then attrs["partial"] says how many are done).
+    points unless `partial` (then attrs["partial"] says how many are done); DamagedStore
+    for a damaged one, at once or, for a chunk of values that does not match its
+    block's checksum record, as that chunk is loaded.
     """
     return _open_store(path, partial)
 

@@ -20,8 +20,8 @@ import numpy as np
 from ...gears.names import MESHES, SYSTEM_AXIS
 from ...gears.schema import PARAMETERS, parameters_with_role
 from ...gears.stiffness import mesh_stiffness
-from ...spec.sampling import SAMPLE
 from ..outputs import Output
+from ..store.format import POINT_FAILED, POINT_OK, POINT_PENDING, SAMPLE
 
 __all__ = [
     "POINT_FAILED",
@@ -41,7 +41,6 @@ __all__ = [
     "vectorised",
 ]
 
-POINT_PENDING, POINT_OK, POINT_FAILED = 0, 1, 2
 # Parameters of a gear system, stated in a spec or a system file.
 SYSTEM_PARAMETERS = parameters_with_role("model", "drawing")
 
