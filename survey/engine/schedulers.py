@@ -114,15 +114,12 @@ class _Threads(Executor):
         self.warming.start()
 
     def results(self, fn, items, after=None):
-        from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+        from concurrent.futures import ThreadPoolExecutor
 
         if getattr(self, "warming", None) is not None:  # the first blocks find it warm
             self.warming.join()
 
         items, after = list(items), after or {}
-        waiting: dict[int, list[int]] = {}  # position -> the positions chained after it
-        for i, j in after.items():
-            waiting.setdefault(j, []).append(i)
         computing = threading.BoundedSemaphore(self.n)
         stopped = threading.Event()
         pool = ThreadPoolExecutor(2 * self.n, thread_name_prefix="survey-block")
@@ -145,22 +142,41 @@ class _Threads(Executor):
             for i in range(len(items)):
                 if i not in after:
                     submit(i)
-            while running:
-                done, _ = wait(running, return_when=FIRST_COMPLETED)
-                for future in done:
-                    finished = [(running.pop(future), future.exception())]
-                    while finished:
-                        i, error = finished.pop()
-                        outcome = future.result() if error is None else error
-                        yield items[i], outcome
-                        for k in waiting.pop(i, ()):
-                            if error is None:
-                                submit(k, outcome)
-                            else:  # as in Dask: a task chained after a failed one fails
-                                finished.append((k, error))
+            for i, outcome in _finished(running, _followers(after), submit):
+                yield items[i], outcome
         finally:  # stopped early (a signal, an error): the blocks computing finish first
             stopped.set()
             pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _followers(after: dict[int, int]) -> dict[int, list[int]]:
+    """position -> the positions chained after it (the inverse of `after`)."""
+    waiting: dict[int, list[int]] = {}
+    for i, j in after.items():
+        waiting.setdefault(j, []).append(i)
+    return waiting
+
+
+def _finished(running: dict, waiting: dict, submit: Callable) -> Iterator:
+    """Yield (position, result | exception) as the futures of `running` finish; each
+    finished item's followers are submitted with its result, or fail with its error
+    (as in Dask: a task chained after a failed one fails)."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    while running:
+        done, _ = wait(running, return_when=FIRST_COMPLETED)
+        for future in done:
+            error = future.exception()
+            outcome = future.result() if error is None else error
+            finished = [(running.pop(future), outcome, error)]
+            while finished:
+                i, outcome, error = finished.pop()
+                yield i, outcome
+                for k in waiting.pop(i, ()):
+                    if error is None:
+                        submit(k, outcome)
+                    else:
+                        finished.append((k, error, error))
 
 
 class CancelledError(RuntimeError):
