@@ -53,7 +53,7 @@ def _record() -> None:
 
     from survey.cli import main
     from survey.spec.model import load_spec
-    from tests.test_pipelines import DESIGNS, PIPELINES, SPECS, _reduced
+    from tests.workflows.test_pipelines import DESIGNS, PIPELINES, SPECS, _reduced
 
     out = {}
     with tempfile.TemporaryDirectory() as tmp:

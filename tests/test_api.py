@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from engine_helpers import assert_same_store, cli
 
 import survey
 from survey.cli import main
+from tests.engine_helpers import assert_same_store, cli
 
 REPO = Path(__file__).resolve().parents[1]
 QUICKSTART = REPO / "pipelines" / "quickstart.toml"

@@ -9,7 +9,7 @@ point's response depends on every point swept before it). Matching is axis by ax
 so the points to copy are a product of matched values per axis, less the points
 OLD has not finished; only the rest is computed, on sub-grids of each block. Points
 are computed pointwise along the vectorised axes, so a block assembled from copied
-and computed points is bit-identical to one computed whole (tests/test_reuse.py).
+and computed points is bit-identical to one computed whole (tests/engine/test_reuse.py).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ __all__ = ["ReusePlan", "compute_reusing", "describe", "plan_reuse"]
 
 _FIXED = -2  # a NEW axis value equal to OLD's fixed value (OLD has no such axis)
 # Settings of how the work is cut, not of what is computed: a sweep cut into segments
-# equals the uncut sweep bit for bit (tests/test_store_integrity.py).
+# equals the uncut sweep bit for bit (tests/engine/test_store_integrity.py).
 _LAYOUT = {"segment_points"}
 
 

@@ -28,7 +28,7 @@ What was confirmed, and where (public sources, read through the search tool):
   lists the reference values of ISO/TR 6336-30:2017 example 1 (z = 17/103,
   m_n = 8 mm, alpha_n = 20 deg, beta = 15.8 deg, x = 0.145/0, basic rack D with
   h_fP = 1.4 m_n): c'_th = 17.85584 and c' = 12.37047 N/(mm um). This module
-  reproduces both to all the printed digits (tests/test_iso6336.py).
+  reproduces both to all the printed digits (tests/gears/test_iso6336.py).
 
 Not confirmed from a retrievable source (taken from ISO 6336-1 as recalled,
 and flagged as such in the docstrings):

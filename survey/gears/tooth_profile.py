@@ -57,7 +57,7 @@ __all__ = [
 RING_CUTTER_TEETH = 40
 
 # Points per generated flank piece (tool round, tool flank): four times as many change
-# the pair stiffness by less than 1e-4 (tests/test_tooth_stiffness.py).
+# the pair stiffness by less than 1e-4 (tests/gears/test_tooth_stiffness.py).
 _POINTS = 600
 
 

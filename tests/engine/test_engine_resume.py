@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from engine_helpers import OUTPUTS, assert_same_store, cli, run_here, summary, write
 
 from survey.cli import main
 from survey.engine.run import prepare
 from survey.engine.store import read_block_status
 from survey.spec.model import parse_spec
+from tests.engine_helpers import OUTPUTS, assert_same_store, cli, run_here, summary, write
 
 # 20 blocks of ~0.2-0.3 s each: sun_planet_stiffness is a per-system (group) axis,
 # the relief start and amount are vectorised inside each group.

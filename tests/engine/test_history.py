@@ -5,12 +5,12 @@ the size guard."""
 import numpy as np
 import pytest
 import xarray as xr
-from engine_helpers import cli
 
 from survey.engine.methods import HISTORY_LIMIT, METHODS
 from survey.gears import preset
 from survey.gears.stiffness import mesh_stiffness, mesh_timing, planet_delays
 from survey.spec.model import parse_spec
+from tests.engine_helpers import cli
 
 UM = 1e-6
 SPECS = {

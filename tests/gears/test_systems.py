@@ -12,8 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from engine_helpers import run_here as run
-from engine_helpers import values_equal, write
 
 from survey.cli import main
 from survey.engine.reference import parameters_markdown
@@ -23,9 +21,11 @@ from survey.gears.drawing import MeshData
 from survey.gears.geometry import double_contact_centre
 from survey.gears.schema import PARAMETERS
 from survey.spec.model import parse_spec
+from tests.engine_helpers import run_here as run
+from tests.engine_helpers import values_equal, write
 
-ROOT = Path(__file__).parents[1]
-DATA = Path(__file__).parent / "data"
+ROOT = Path(__file__).parents[2]
+DATA = Path(__file__).parents[1] / "data"
 USER_SYSTEM = ROOT / "pipelines" / "systems" / "example-4planet.toml"
 RUN_RECORDS = {"block_seconds", "block_error"}  # timings and messages, not results
 

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
-from engine_helpers import assert_same_store, cli, kill_after_blocks
 
 from survey.cli import main
 from survey.gears import PerturbationSolution, preset
 from survey.workflows.design import check_cases, design
+from tests.engine_helpers import assert_same_store, cli, kill_after_blocks
 
 UM = 1e-6
 SPEC = """

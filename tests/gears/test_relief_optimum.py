@@ -14,7 +14,7 @@ from survey.gears import PerturbationSolution, preset
 from survey.gears.relief_optimum import RELIEF_FLOOR, optimal_amounts
 from survey.spec.model import parse_spec
 
-PIPELINES = Path(__file__).parents[1] / "pipelines"
+PIPELINES = Path(__file__).parents[2] / "pipelines"
 UM = 1e-6
 WIDE = {"sun_tpm_amount": (0.0, 1e-3), "ring_tpm_amount": (0.0, 1e-3)}
 

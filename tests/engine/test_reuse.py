@@ -10,12 +10,12 @@ import shutil
 import numpy as np
 import pytest
 import zarr
-from engine_helpers import assert_same_store, run_here, write
 
 from survey.cli import main
 from survey.engine import methods
 from survey.engine.methods import POINT_FAILED
 from survey.engine.run import run_survey
+from tests.engine_helpers import assert_same_store, run_here, write
 
 PERTURBATION = """\
 name = "{name}"

@@ -15,7 +15,7 @@ import xarray as xr
 
 import survey
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 SYSTEM = {"system": "bahk2013-1"}
 SPECS = {
     "modes": {"method": "modes"},

@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
-from engine_helpers import (
+
+from survey.cli import main
+from tests.engine_helpers import (
     assert_same_store,
     cli,
     kill_after_blocks,
@@ -21,8 +23,6 @@ from engine_helpers import (
     values_equal,
     write,
 )
-
-from survey.cli import main
 
 # Blocks of about 1.5 s per 800 values (sun_planet_stiffness is a per-system axis). The
 # concurrent-runs test takes 4800 values (about 15 s): far longer than the few seconds
@@ -49,7 +49,7 @@ mode = [1, 2]
 
 
 # -- one writer per store -------------------------------------------------------------------
-@pytest.mark.slow  # nightly: the lease's hand-over is checked in tests/test_lock.py
+@pytest.mark.slow  # nightly: the lease's hand-over is checked in tests/engine/test_lock.py
 @pytest.mark.parametrize(
     "same",
     [

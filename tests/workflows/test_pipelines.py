@@ -14,7 +14,7 @@ from survey.spec.model import load_spec, load_suite
 from survey.workflows.design import design
 from tests.store_references import differences, reference
 
-PIPELINES = Path(__file__).parents[1] / "pipelines"
+PIPELINES = Path(__file__).parents[2] / "pipelines"
 SPECS = sorted(
     p for p in PIPELINES.glob("*.toml") if load_suite(p) is None and load_spec(p).design is None
 )
@@ -178,7 +178,7 @@ def test_plot_and_compare_commands(tmp_path, monkeypatch):
 @pytest.mark.parametrize("path", DESIGNS, ids=[p.stem for p in DESIGNS])
 def test_design_pipeline_runs(path, tmp_path):
     """A design pipeline (a [design] table) is run by `survey design`, not `survey run`;
-    its time-domain check is covered by tests/test_design.py."""
+    its time-domain check is covered by tests/workflows/test_design.py."""
     out = tmp_path / "design"
     assert main(["design", str(path), "--out", str(out), "--no-check"]) == 0
     assert (out / "design.md").is_file() and (out / "design.zarr").is_dir()

@@ -14,7 +14,11 @@ import dask.config
 import numpy as np
 import pytest
 import xarray as xr
-from engine_helpers import (
+
+from survey.cli import main
+from survey.engine.schedulers import jobqueue_cluster
+from survey.engine.store import read_block_status
+from tests.engine_helpers import (
     assert_complete,
     assert_same_store,
     cli,
@@ -22,10 +26,6 @@ from engine_helpers import (
     start_run,
     summary,
 )
-
-from survey.cli import main
-from survey.engine.schedulers import jobqueue_cluster
-from survey.engine.store import read_block_status
 
 distributed = pytest.importorskip("distributed")
 

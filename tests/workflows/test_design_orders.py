@@ -21,7 +21,7 @@ from survey.workflows.design import design
 from survey.workflows.design_check import Evaluation, Evaluator, check_executor, refine, scaled
 from survey.workflows.design_result import relief_fields
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 UM = 1e-6
 SPEC = """
 name = "{name}"

@@ -100,7 +100,7 @@ def test_an_empty_or_unreadable_lease_is_stale_once_30_s_old(tmp_path, text):
 
 
 def test_status_tells_an_active_run_from_a_dead_one(tmp_path, capsys):
-    from engine_helpers import run_here, write
+    from tests.engine_helpers import run_here, write
 
     spec = write(
         tmp_path / "s.toml",

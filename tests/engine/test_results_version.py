@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import pytest
 import zarr
-from engine_helpers import run_here, write
 
 from survey.cli import main
 from survey.engine.store import RESULTS_VERSION
+from tests.engine_helpers import run_here, write
 
 pytestmark = pytest.mark.filterwarnings("ignore:Consolidated metadata:UserWarning")
 

@@ -18,7 +18,7 @@ from survey.gears.perturbation import excited_by_rule
 from survey.gears.stiffness import MESHES, mesh_stiffness, mesh_timing, planet_delays
 from survey.gears.tpm import pair_relief, pairs_in_contact
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 UM = 1e-6
 
 

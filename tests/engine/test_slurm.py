@@ -22,8 +22,11 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from engine_helpers import assert_same_store, cli, summary
-from slurm_fixtures import (
+
+from survey.engine.methods import POINT_OK
+from survey.engine.store import BLOCK_DONE, read_block_status
+from tests.engine_helpers import assert_same_store, cli, summary
+from tests.slurm_fixtures import (
     REPO,
     SCRIPT,
     WORKER_CONFIG,
@@ -33,9 +36,6 @@ from slurm_fixtures import (
     submitted_jobs,
     write_dask_config,
 )
-
-from survey.engine.methods import POINT_OK
-from survey.engine.store import BLOCK_DONE, read_block_status
 
 distributed = pytest.importorskip("distributed")
 _sigint = signal.getsignal(signal.SIGINT)
@@ -437,7 +437,7 @@ def test_docs_give_the_tested_configuration():
     ],
 )
 def test_node_is_installed_only_where_allowed(installed, root, env, expected, monkeypatch):
-    import slurm_fixtures
+    from tests import slurm_fixtures
 
     monkeypatch.setattr(slurm_fixtures, "_installed", lambda: installed)
     monkeypatch.setattr(os, "geteuid", lambda: 0 if root else 1000)

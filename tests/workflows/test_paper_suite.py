@@ -9,7 +9,7 @@ import xarray as xr
 from survey.analysis import optimum
 from survey.cli import main
 
-PIPELINES = Path(__file__).parents[1] / "pipelines"
+PIPELINES = Path(__file__).parents[2] / "pipelines"
 UM = 1e-6
 
 

@@ -15,16 +15,16 @@ import time
 import numpy as np
 import pytest
 import zarr
-from engine_helpers import (
+
+from survey.cli import main
+from survey.engine import run as run_module
+from tests.engine_helpers import (
     assert_same_store,
     dask_cluster_in,
     run_here,
     start_run,
     write,
 )
-
-from survey.cli import main
-from survey.engine import run as run_module
 
 SMALL = """\
 name = "{name}"

@@ -16,7 +16,7 @@ from survey.errors import SpecError
 from survey.gears.units import to_si
 from survey.spec.model import load_spec, parse_spec
 
-QUICKSTART = str(Path(__file__).parents[1] / "pipelines" / "quickstart.toml")
+QUICKSTART = str(Path(__file__).parents[2] / "pipelines" / "quickstart.toml")
 BASE = 'name = "units"\nmethod = "perturbation"\nsystem = "bahk2013-1"\n'
 PINT_TEXT = ("Cannot convert", "registry", "number_meter", "dimensionality", "Traceback")
 

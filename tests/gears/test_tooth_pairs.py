@@ -2,7 +2,7 @@
 stiffness models, the relief excitation, system files and the derived system.
 
 The curve's physics (tooth geometry, potential energy) is tested in
-tests/test_tooth_stiffness.py; here every check is against an independent
+tests/gears/test_tooth_stiffness.py; here every check is against an independent
 computation: the rectangular wave's closed forms, a direct quadrature, the ISO 6336
 estimate, or an invariant of the derivation.
 """
@@ -19,7 +19,7 @@ from survey.gears.systemfile import load_system, parse_system
 from survey.gears.tooth_pairs import contact_means, curve_mean
 from survey.gears.tpm import excitation_harmonics, relief_profile
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 DRAWING = DATA / "bahk2013-1-drawing.toml"
 
 
@@ -217,7 +217,7 @@ def drawing_system():
 def test_time_domain_kernel_on_pair_curves_matches_solve_ivp(drawing_system, amount, frequency):
     """Two solvers on the geometry meshes (the loaded extension without relief, the cut
     curve with it): RMS of sun rotation within 1 %, the accuracy asked of the kernel
-    (tests/test_timedomain.py)."""
+    (tests/gears/test_timedomain.py)."""
     from survey.gears.reference import reference_trajectory
     from survey.gears.timedomain import TimeDomainModel
 

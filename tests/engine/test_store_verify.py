@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import zarr
-from engine_helpers import assert_same_store, run_here, write
 
 import survey
 from survey.cli import main
 from survey.engine.verify import verify
 from survey.errors import DamagedStore
+from tests.engine_helpers import assert_same_store, run_here, write
 
 SMALL = """\
 name = "small"

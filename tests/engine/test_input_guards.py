@@ -13,7 +13,6 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import zarr
-from engine_helpers import run_here, write
 
 import survey
 from survey.cli import main
@@ -26,6 +25,7 @@ from survey.gears import preset
 from survey.gears.schema import PARAMETERS
 from survey.gears.systemfile import load_system
 from survey.spec.model import load_spec, parse_spec
+from tests.engine_helpers import run_here, write
 
 # 2 points, 1 block, well under a second in one process
 TINY = """\
@@ -161,7 +161,7 @@ def test_every_shipped_system_is_plausible(system):
     # the bounds must not refuse a real gear: the paper's two systems and the example
     from survey.gears.systemfile import system_definition
 
-    root = Path(__file__).parents[1]
+    root = Path(__file__).parents[2]
     quantities = system_definition(system, root).resolve().quantities
     checked = 0
     for name, p in PARAMETERS.items():

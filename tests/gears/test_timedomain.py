@@ -13,7 +13,7 @@ UM = 1e-6
 @pytest.mark.parametrize(
     "amount, frequency",
     # nightly: the default run checks the kernel's tables against the reference's pair
-    # forces (tests/test_tooth_pairs.py) and its jumps (tests/test_timedomain_jumps.py)
+    # forces (tests/gears/test_tooth_pairs.py) and its jumps (tests/gears/test_timedomain_jumps.py)
     [
         pytest.param(0.0, 1900.0, marks=pytest.mark.slow),
         pytest.param(25.4 * UM, 1800.0, marks=pytest.mark.slow),

@@ -36,7 +36,7 @@ from survey.gears.tooth_stiffness import (
     mesh_pair_stiffness,
 )
 
-DATA = tomllib.loads((Path(__file__).parent / "data" / "tooth_stiffness.toml").read_text())
+DATA = tomllib.loads((Path(__file__).parents[1] / "data" / "tooth_stiffness.toml").read_text())
 S1 = DATA["system1"]
 
 

@@ -20,7 +20,7 @@ from survey.gears.steps import step_schedule
 from survey.gears.timedomain import TimeDomainModel
 from survey.gears.tpm_model2 import relief_excitation_tables_at
 
-SYSTEM = Path(__file__).parent / "data" / "rectangular-3planet.toml"
+SYSTEM = Path(__file__).parents[1] / "data" / "rectangular-3planet.toml"
 FREQUENCY = 1000.0  # Hz, below the first mode (1653 Hz): a periodic response
 REFERENCE_STEPS = 4096
 SETTLE, RECORD = 30, 4  # mesh cycles from the settled state, then recorded

@@ -39,7 +39,7 @@ def test_units_are_normalised_and_defaults_documented():
     assert d.amount_bounds == pytest.approx((0.0, 150e-6))
     assert d.grid_step == pytest.approx(0.5e-6)
     # every key of the table and of its check is documented in the contract
-    doc = Path(__file__).parents[1].joinpath("docs", "spec.md").read_text()
+    doc = Path(__file__).parents[2].joinpath("docs", "spec.md").read_text()
     check = ["cycles", "span", "neighbour", "segment_points"]
     for key in [*d.content(), "torque_range", "tolerance", *check]:
         if key not in ("torques", "tolerance_amount", "tolerance_start"):
