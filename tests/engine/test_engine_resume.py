@@ -187,11 +187,12 @@ def test_kill9_mid_run_resumes_bit_for_bit(tmp_path, capsys):
     assert runs[-1]["computed_blocks"] == not_done_at_kill
     assert runs[-1]["failed_points"] == 0 and runs[-1]["lost_blocks"] == 0
 
-    # An uninterrupted run of the same command into another store.
+    # An uninterrupted run of the same spec into another store, in this process: the
+    # killed and resumed cluster run equals it bit for bit.
     reference = tmp_path / "reference.zarr"
-    whole = cli([*command[3:5], "--store", reference, *command[7:]], cwd=tmp_path)
-    assert whole.returncode == 0, whole.stderr
-    assert summary(whole.stderr) == (n_blocks, 0)
+    capsys.readouterr()
+    assert run_here(spec, reference) == 0
+    assert summary(capsys.readouterr().err) == (n_blocks, 0)
 
     assert_same_store(killed, reference)
     with xr.open_zarr(killed) as ds:  # not equal by being equally empty
@@ -478,9 +479,9 @@ def test_status_of_finished_store_and_missing_path(tmp_path, monkeypatch, capsys
     ) in out
     assert out.rstrip().endswith("complete")
 
-    proc = cli(["status", "store/small.zarr"], cwd=tmp_path)
-    assert proc.returncode == 0
-    assert "'small'" in proc.stdout and f"{n_blocks} done" in proc.stdout
+    assert main(["status", "store/small.zarr"]) == 0  # a path relative to the folder
+    out = capsys.readouterr().out
+    assert "'small'" in out and f"{n_blocks} done" in out
 
     missing = tmp_path / "nowhere.zarr"
     capsys.readouterr()

@@ -10,7 +10,7 @@ from survey.engine.methods import HISTORY_LIMIT, METHODS
 from survey.gears import preset
 from survey.gears.stiffness import mesh_stiffness, mesh_timing, planet_delays
 from survey.spec.model import parse_spec
-from tests.engine_helpers import cli
+from tests.engine_helpers import run_here
 
 UM = 1e-6
 SPECS = {
@@ -67,10 +67,7 @@ def test_mesh_forces_rebuilt_from_stored_histories(tmp_path, method):
     spec = tmp_path / f"{method}.toml"
     spec.write_text(SPECS[method])
     store = tmp_path / "out.zarr"
-    done = cli(
-        ["run", spec, "--store", store, "--scheduler", "synchronous", "--no-progress"], tmp_path
-    )
-    assert done.returncode == 0, done.stderr
+    assert run_here(spec, store) == 0
     system = preset("bahk2013-1")
     separated_anywhere = False
     with xr.open_zarr(store) as ds:
@@ -106,7 +103,7 @@ def test_mesh_forces_rebuilt_from_stored_histories(tmp_path, method):
 
 
 @pytest.mark.parametrize("method", ["timedomain", "static"])
-def test_history_past_the_size_limit_is_refused(tmp_path, method):
+def test_history_past_the_size_limit_is_refused(tmp_path, capsys, method):
     """Waveforms past HISTORY_LIMIT bytes: exit 2, the parameter named, nothing written."""
     text = SPECS[method]
     if method == "timedomain":
@@ -125,7 +122,8 @@ def test_history_past_the_size_limit_is_refused(tmp_path, method):
     path = tmp_path / "big.toml"
     path.write_text(text)
     store = tmp_path / "big.zarr"
-    done = cli(["run", path, "--store", store, "--scheduler", "synchronous"], tmp_path)
-    assert done.returncode == 2 and "'history'" in done.stderr
+    assert run_here(path, store) == 2
+    err = capsys.readouterr().err
+    assert "'history'" in err and "Traceback" not in err
     assert not store.exists()
     assert HISTORY_LIMIT == 2_000_000_000  # the limit docs/spec.md states

@@ -52,6 +52,24 @@ def counted(monkeypatch):
     return seen
 
 
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """(folder, OLD store, FRESH store) of the 40 um, 5 amount survey, written once: OLD
+    named "old", FRESH the same grid named "new" computed without reuse. A test that
+    damages OLD copies it first (`copy_old`)."""
+    folder = tmp_path_factory.mktemp("small")
+    old, fresh = folder / "old.zarr", folder / "fresh.zarr"
+    assert run_here(perturbation(folder, "old", 40, 5), old) == 0
+    assert run_here(perturbation(folder, "new", 40, 5), fresh) == 0
+    return folder, old, fresh
+
+
+def copy_old(small, tmp_path):
+    """A copy of the shared OLD store in this test's folder, free to damage."""
+    shutil.copytree(small[1], tmp_path / "old.zarr")
+    return tmp_path / "old.zarr"
+
+
 def last_run(store) -> dict:
     return json.loads(zarr.open_group(store, mode="r").attrs["runs"])[-1]
 
@@ -113,10 +131,9 @@ def _as_written(group, name: str) -> None:
     record[0] = row
 
 
-def test_points_not_done_in_the_old_store_are_computed(tmp_path, counted):
+def test_points_not_done_in_the_old_store_are_computed(tmp_path, counted, small):
     """A failed point and a damaged chunk of OLD: those groups are computed again."""
-    old = tmp_path / "old.zarr"
-    assert run_here(perturbation(tmp_path, "old", 40, 5), old) == 0
+    old = copy_old(small, tmp_path)
     group = zarr.open_group(old, mode="r+")
     status = group["point_status"]
     status[0, 2, 0] = POINT_FAILED  # start 28 deg, amount 20 um, mode 1
@@ -127,8 +144,7 @@ def test_points_not_done_in_the_old_store_are_computed(tmp_path, counted):
     # mode is the group axis: the group (mode 1) with a failed point is computed whole.
     assert summary.reused_points == 2 * 5
     assert counted["perturbation"] == 2 * 5
-    assert run_here(spec, tmp_path / "fresh.zarr") == 0
-    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")
+    assert_same_store(tmp_path / "new.zarr", small[2])
     # A damaged data chunk (its checksum fails): nothing is copied from it, it is computed.
     chunk = next(p for p in (old / "sun_rotation_peak" / "c").rglob("*") if p.is_file())
     chunk.write_bytes(bytes([chunk.read_bytes()[0] ^ 0xFF]) + chunk.read_bytes()[1:])
@@ -183,10 +199,9 @@ def test_time_domain_sweeps_are_reused_whole_and_only_with_the_same_history(tmp_
     assert_same_store(tmp_path / "u.zarr", tmp_path / "u-fresh.zarr")
 
 
-def test_reuse_on_the_local_dask_cluster(tmp_path):
+def test_reuse_on_the_local_dask_cluster(tmp_path, small):
     """The plan travels with each task to worker processes."""
-    old = tmp_path / "old.zarr"
-    assert run_here(perturbation(tmp_path, "old", 40, 5), old) == 0
+    old = copy_old(small, tmp_path)
     spec = perturbation(tmp_path, "new", 80, 9)
     summary = run_survey(
         spec, tmp_path / "new.zarr", "local", workers=2, progress=False, reuse=old
@@ -274,15 +289,13 @@ def test_a_zero_amount_matches_between_an_axis_and_a_fixed_or_default_value(tmp_
     assert_same_store(tmp_path / "o2.zarr", tmp_path / "old.zarr")
 
 
-def test_a_missing_chunk_of_the_old_store_is_computed_not_copied_as_nan(tmp_path):
-    old = tmp_path / "old.zarr"
-    assert run_here(perturbation(tmp_path, "old", 40, 5), old) == 0
+def test_a_missing_chunk_of_the_old_store_is_computed_not_copied_as_nan(tmp_path, small):
+    old = copy_old(small, tmp_path)
     shutil.rmtree(old / "sun_rotation_peak" / "c")  # zarr would read its fill value, NaN
     spec = perturbation(tmp_path, "new", 40, 5)
     summary = run_survey(spec, tmp_path / "new.zarr", "synchronous", progress=False, reuse=old)
     assert summary.reused_points == 0 and summary.ok
-    assert run_here(spec, tmp_path / "fresh.zarr") == 0
-    assert_same_store(tmp_path / "new.zarr", tmp_path / "fresh.zarr")
+    assert_same_store(tmp_path / "new.zarr", small[2])
 
 
 STIFFNESS = """\
