@@ -251,34 +251,40 @@ BAD_INPUTS = {
 
 
 @pytest.mark.parametrize("case", list(BAD_INPUTS))
-def test_bad_input_exits_2_with_nothing_written(tmp_path, case):
+def test_bad_input_exits_2_with_nothing_written(tmp_path, monkeypatch, capsys, case):
+    # in this process: the exit code of a real process is checked in test_engine_resume.py
+    monkeypatch.chdir(tmp_path)
     text, expected = BAD_INPUTS[case]
     spec = write(tmp_path / "spec.toml", text)
-    result = cli(["run", spec, "--no-progress"], tmp_path)
-    assert result.returncode == 2, result.stderr
-    assert expected in result.stderr and "Traceback" not in result.stderr
+    assert main(["run", str(spec), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
 
 
-def test_non_utf8_spec_and_store_under_a_file_are_bad_input(tmp_path):
+def test_non_utf8_spec_and_store_under_a_file_are_bad_input(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
     (tmp_path / "latin1.toml").write_bytes('name = "caf\xe9"\n'.encode("latin-1"))
-    result = cli(["run", "latin1.toml"], tmp_path)
-    assert result.returncode == 2 and "UTF-8" in result.stderr
+    assert main(["run", "latin1.toml"]) == 2
+    assert "UTF-8" in capsys.readouterr().err
     write(tmp_path / "small.toml", SMALL)
     write(tmp_path / "afile", "x")
-    result = cli(["run", "small.toml", "--store", "afile/sub/x.zarr"], tmp_path)
-    assert result.returncode == 2 and "is a file" in result.stderr
-    assert "Traceback" not in result.stderr
+    assert main(["run", "small.toml", "--store", "afile/sub/x.zarr"]) == 2
+    err = capsys.readouterr().err
+    assert "is a file" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "latin1.toml", "small.toml"]
 
 
-def test_suite_with_two_specs_of_one_name_is_refused_before_anything_runs(tmp_path):
+def test_suite_with_two_specs_of_one_name_is_refused_before_anything_runs(
+    tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
     write(tmp_path / "a.toml", SMALL)
     write(tmp_path / "b.toml", SMALL.replace("num = 400", "num = 40"))
     write(tmp_path / "suite.toml", 'suite = ["a.toml", "b.toml"]\n')
     for extra in ([], ["--overwrite"]):
-        result = cli(["run", "suite.toml", "--scheduler", "synchronous", *extra], tmp_path)
-        assert result.returncode == 2 and "distinct names" in result.stderr
+        assert main(["run", "suite.toml", "--scheduler", "synchronous", *extra]) == 2
+        assert "distinct names" in capsys.readouterr().err
         assert not (tmp_path / "store").exists()
 
 
