@@ -542,15 +542,15 @@ def test_overwrite_never_deletes_a_folder_that_is_not_a_store(tmp_path, monkeypa
 
 
 def test_rigid_body_perturbation_spec_is_bad_input_and_keeps_the_old_store(tmp_path, capsys):
-    spec = write(tmp_path / "small.toml", SMALL_SPEC)
+    tiny = SMALL_SPEC.replace("num = 340", "num = 2")  # a store to keep, of one block
+    spec = write(tmp_path / "small.toml", tiny)
     store = tmp_path / "store.zarr"
     assert run_here(spec, store) == 0
     before = fingerprint(store)
     # A free ring needs no static solution for `modes` (0 Hz modes are reported), but the
     # perturbation solution does: refused, naming the free member.
     rigid = write(
-        tmp_path / "rigid.toml",
-        SMALL_SPEC.replace("[parameters]", "[parameters]\nring_fixed = false"),
+        tmp_path / "rigid.toml", tiny.replace("[parameters]", "[parameters]\nring_fixed = false")
     )
     assert run_here(rigid, store, "--overwrite") == 2
     assert "rigid-body motion" in capsys.readouterr().err
