@@ -105,6 +105,11 @@ def count_done(status: np.ndarray) -> int:
 # 1. kill -9 in the middle of a local-cluster run, then resume
 
 
+# nightly: three runs of 20 blocks on a local cluster, the heaviest check of the default run
+# (over 4 minutes on 2 loaded cores); by default a killed run resumes bit for bit in
+# test_store_integrity.py and a signalled local cluster leaves no worker behind in
+# test_engine_schedulers.py
+@pytest.mark.slow
 def test_kill9_mid_run_resumes_bit_for_bit(tmp_path, capsys):
     spec = write(tmp_path / "killed.toml", KILL_SPEC)
     _, layout, _, _ = prepare(spec, store=tmp_path / "unused.zarr")
