@@ -71,6 +71,11 @@ def test_readme_starts_in_a_virtual_environment():
     assert before.index(".venv/bin/activate") < before.index("pip install")
 
 
+# a test module or test data named by its path (the tests mirror the package: a moved
+# test takes its references with it)
+TEST_FILE = r"(?<![\w/.])tests/[\w/.-]+\.(?:py|toml|json|csv)"
+
+
 def test_no_file_refers_to_a_document_outside_the_repository():
     # The patterns are split so that this file does not match them itself.
     outside = re.compile(
@@ -99,7 +104,7 @@ def test_no_file_refers_to_a_document_outside_the_repository():
         for number, line in enumerate(text.splitlines(), 1):
             if outside.search(line):
                 found.append(f"{name}:{number}: {line.strip()}")
-            for page in re.findall(r"docs/[\w-]+\.md", line):
+            for page in re.findall(r"docs/[\w-]+\.md", line) + re.findall(TEST_FILE, line):
                 if not (REPO / page).is_file():
                     found.append(f"{name}:{number}: {page} does not exist")
     assert not found, "\n".join(found)
