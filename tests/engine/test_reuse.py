@@ -308,6 +308,10 @@ sun_tpm_amount = [0.0, 20e-6]
 """
 
 
+# nightly: two runs of 400 points in many blocks; by default a chunk whose checksum (of
+# its key and values) fails is computed, not copied (test_points_not_done_...), and
+# verify finds a chunk copied over its neighbour (test_store_verify.py)
+@pytest.mark.slow
 def test_a_chunk_of_the_old_store_in_the_wrong_place_is_computed_not_copied(tmp_path):
     old = tmp_path / "old.zarr"
     assert run_here(write(tmp_path / "old.toml", STIFFNESS.replace("{name}", "old")), old) == 0
