@@ -17,7 +17,7 @@ other not, as DIN 1301 reads a rotational speed n: "3000 1/min", "3000 min^-1" a
 Importing pint and building its registry costs about half a second, more than the
 rest of reading a spec. The units of gear drawings and system files ("75 um",
 "20 deg", "2.2 kg", "698e6 N/m", ...) are therefore looked up in `_SIZES`, the exact
-decimal sizes pint gives them (tests/test_units.py checks every entry against pint);
+decimal sizes pint gives them (tests/gears/test_units.py checks every entry against pint);
 anything else, and every message, goes through pint.
 """
 
