@@ -67,11 +67,6 @@ def _cell(value, units) -> str:
     return _fmt(float(value), units, str(value.name), value.attrs.get(WRITTEN, ""))
 
 
-def _first(da, keep):
-    """`da` at the first value of every axis not in `keep`."""
-    return da.isel({d: 0 for d in da.dims if d not in keep})
-
-
 def _plot_axes(da):
     """(x, hue, map_axes): the longest numeric axis along x and the next short axis as
     lines, or a map for two long numeric axes; every other axis is faceted."""
