@@ -196,13 +196,28 @@ def release_core() -> None:
         _core.release = None
         release()
     elif "distributed" in sys.modules:  # not imported: not in a Dask worker
-        from distributed import get_worker, secede
+        _secede_unless_closing()
 
-        try:
-            get_worker()
-        except ValueError:
-            return
-        secede()
+
+def _secede_unless_closing() -> None:
+    """Secede from the Dask worker's thread pool, unless the worker is closing.
+
+    A closing worker (retired at its lifetime, scaled down, stopped) shuts its pool
+    down holding distributed's `threads_lock` while it joins the pool's threads, and
+    `secede` takes that lock: a task seceding then would wait forever, and the job
+    be killed mid-write (a retiring batch job ended CANCELLED 15 s later, not
+    COMPLETED). A task on a closing worker stays in the pool, writes and returns."""
+    from distributed import get_worker, secede
+    from distributed.core import Status
+
+    try:
+        worker = get_worker()
+    except ValueError:  # not in a Dask worker
+        return
+    pool = worker.executors.get("default")
+    if worker.status != Status.running or getattr(pool, "_shutdown", False):
+        return
+    secede()
 
 
 def cores() -> int:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import re
 import signal
+import threading
 import time
 from pathlib import Path
 
@@ -331,3 +332,49 @@ def test_sigterm_shuts_the_local_cluster_down_without_leaks(tmp_path, capsys):
     assert main(["status", str(store)]) == 0
     assert "no run active" in capsys.readouterr().out
     assert int((read_block_status(store)[0] == 1).sum()) >= done
+
+
+# A task that gives its core back (release_core) on a worker that is closing: the
+# pool's shutdown holds distributed's threads_lock while it joins the pool's threads
+# (for up to the close's timeout, 30 s), so seceding then blocks the close until that
+# timeout (a retiring Slurm job was cancelled 15 s into it, mid-write, not COMPLETED).
+_go = threading.Event()
+_stayed = []  # whether the task was still one of its pool's threads after release_core
+
+
+def _computed_then_released() -> int:
+    from distributed import get_worker
+
+    from survey.engine.schedulers import release_core
+
+    _go.wait(60)
+    release_core()
+    _stayed.append(threading.current_thread() in get_worker().executors["default"]._threads)
+    return 1
+
+
+def test_a_block_finishing_on_a_closing_worker_stays_in_its_pool():
+    import asyncio
+
+    from distributed import Client, Scheduler, Worker
+
+    async def scenario():
+        async with Scheduler(dashboard_address=":0") as scheduler:
+            worker = await Worker(scheduler.address, nthreads=1)
+            async with Client(scheduler.address, asynchronous=True) as client:
+                client.submit(_computed_then_released, pure=False)
+                while not worker.state.executing:
+                    await asyncio.sleep(0.01)
+                closing = asyncio.ensure_future(worker.close_gracefully(reason="test"))
+                pool = worker.executors["default"]
+                while not pool._shutdown:  # the pool now joins its threads
+                    await asyncio.sleep(0.01)
+                _go.set()  # the block computed: it gives its core back while closing
+                await closing
+
+    _go.clear()
+    _stayed.clear()
+    asyncio.run(scenario())
+    # It did not secede (which would have waited for the close's timeout), so the
+    # close joined it when it returned.
+    assert _stayed == [True]
