@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import zarr
 from tqdm.auto import tqdm  # a widget in Jupyter, text elsewhere
 
 from ..errors import SpecError, StoreMismatch
@@ -43,7 +42,7 @@ from .store.format import (
     POINT_FAILED,
     stored_names,
 )
-from .store.read import failure_totals, read_block_status, read_state
+from .store.read import array_names, failure_totals, read_block_status, read_state
 from .store.reuse import compute_reusing, describe, plan_reuse
 from .store.write import (
     create_store,
@@ -130,10 +129,7 @@ def examine_store(spec, store, overwrite=False):
     layout = plan_blocks(spec, method)
     if resume:  # the store's chunks are the truth: the cost model may have changed since
         _, attrs = read_block_status(store)
-        missing = sorted(
-            set(stored_names(method, spec))
-            - set(zarr.open_group(store, mode="r", use_consolidated=False).keys())
-        )
+        missing = sorted(set(stored_names(method, spec)) - array_names(store))
         if missing:
             raise StoreMismatch(
                 f"--store {str(store)!r} was written by gear-survey "

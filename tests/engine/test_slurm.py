@@ -323,7 +323,10 @@ def test_walltime_shorter_than_the_survey(slurm_run, tmp_path):
     for job_id in retired:
         fields = ended[job_id]
         # Not killed at the walltime: the worker retired (exit 0) inside it.
-        assert fields["JobState"] == "COMPLETED", fields
+        assert fields["JobState"] == "COMPLETED", (
+            f"job {job_id} {fields['JobState']} ({fields['StartTime']} - {fields['EndTime']}):\n"
+            + job_log(tmp_path, slurm_run.name, job_id)[-3000:]
+        )
         assert fields["TimeLimit"] == "2", fields
         assert "worker-lifetime-reached" in job_log(tmp_path, slurm_run.name, job_id)
     assert all(fields["JobState"] != "TIMEOUT" for fields in ended.values()), ended

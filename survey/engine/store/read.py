@@ -43,6 +43,7 @@ __all__ = [
     "POINT_PENDING",
     "SAMPLE",
     "WRITTEN",
+    "array_names",
     "check_metadata",
     "failure_totals",
     "is_store_folder",
@@ -252,6 +253,12 @@ def read_block_status(path) -> tuple[np.ndarray, dict]:
     """block_status and the store's attrs, reading nothing else."""
     group = zarr.open_group(path, mode="r")
     return group["block_status"][:], dict(group.attrs)
+
+
+def array_names(path) -> set[str]:
+    """The names of the arrays in the store at `path` (its own metadata, not the
+    consolidated copy, which a resumed run may not have rewritten yet)."""
+    return set(zarr.open_group(path, mode="r", use_consolidated=False).array_keys())
 
 
 def read_state(path, block: int) -> np.ndarray:
