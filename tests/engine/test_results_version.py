@@ -66,6 +66,24 @@ def test_resume_refuses_another_results_version_and_says_how_to_continue(tmp_pat
     assert zarr.open_group(store, mode="r").attrs["results_version"] == RESULTS_VERSION
 
 
+def test_resume_refuses_a_store_without_an_output_this_version_writes(tmp_path, capsys):
+    """A store from a release that did not write an output yet is not resumed."""
+    import shutil
+
+    spec = write(tmp_path / "v.toml", SPEC)
+    store = tmp_path / "v.zarr"
+    assert run_here(spec, store) == 0
+    shutil.rmtree(store / "sun_rotation_peak")
+    before = (store / "zarr.json").read_bytes()
+    capsys.readouterr()
+    assert run_here(spec, store) == 2
+    err = capsys.readouterr().err
+    assert "without 'sun_rotation_peak', which this version writes" in err
+    assert "--overwrite" in err and "Traceback" not in err
+    assert (store / "zarr.json").read_bytes() == before  # nothing written
+    assert run_here(spec, store, "--overwrite") == 0
+
+
 def test_reuse_copies_nothing_from_another_results_version_and_says_why(tmp_path, capsys):
     spec = write(tmp_path / "v.toml", SPEC)
     old = tmp_path / "old.zarr"
