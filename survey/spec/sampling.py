@@ -101,11 +101,14 @@ def analyse(method: str, bounds: dict, inputs: dict, outputs: np.ndarray, seed: 
 
     p = problem(bounds)
     y = np.asarray(outputs, dtype=float)
+    # A Generator, not the int: SALib's Sobol analysis takes seed 0 (falsy) for no seed
+    # at all, and its bootstrap confidence intervals then differ from call to call.
+    rng = np.random.default_rng(seed)
     if method == "sobol":
-        result = sobol.analyze(p, y, calc_second_order=False, seed=seed)
+        result = sobol.analyze(p, y, calc_second_order=False, seed=rng)
         keys = ("S1", "S1_conf", "ST", "ST_conf")
     else:
         x = np.column_stack([inputs[name] for name in p["names"]])
-        result = morris.analyze(p, x, y, num_levels=4, seed=seed)
+        result = morris.analyze(p, x, y, num_levels=4, seed=rng)
         keys = ("mu", "mu_star", "sigma", "mu_star_conf")
     return {k: np.asarray(result[k], dtype=float) for k in keys}

@@ -109,6 +109,19 @@ def test_sobol_indices_of_ishigami_match_published_values():
     np.testing.assert_allclose(result["ST"], [0.5576, 0.4424, 0.2437], atol=0.03)
 
 
+@pytest.mark.parametrize("method", ["sobol", "morris"])
+def test_confidence_intervals_repeat_with_the_seed(method):
+    """The bootstrap confidence intervals are a function of the seed, seed 0 included."""
+    bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0)}
+    rows = draw_sample(method, 64, 0, bounds)
+    y = rows["a"] + 0.5 * rows["b"] ** 2
+    ds = _sampled(method, 64, 0, bounds, rows, y)
+    conf = "S1_conf" if method == "sobol" else "mu_star_conf"
+    first, again = global_sensitivity(ds, "f", seed=0), global_sensitivity(ds, "f", seed=0)
+    np.testing.assert_array_equal(first[conf].values, again[conf].values)
+    assert not np.array_equal(first[conf].values, global_sensitivity(ds, "f", seed=1)[conf])
+
+
 def test_morris_ranks_inputs_of_a_linear_function():
     bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0)}
     rows = draw_sample("morris", 40, 3, bounds)
