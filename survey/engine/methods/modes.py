@@ -40,9 +40,19 @@ class ModesMethod(Method):
         ]
         return {"mode_index": np.arange(1, max(counts) + 1)}
 
+    _counted = (None, 0)  # (the spec last counted, its mode_index length)
+
+    def _mode_count(self, spec) -> int:
+        """len(mode_index), counted once per spec, not per point: building the
+        lumped models to count took about a fifth of a point's time."""
+        counted = self._counted
+        if counted[0] is not spec:  # one atomic swap: threads at worst count twice
+            counted = self._counted = (spec, len(self.extra_coords(spec)["mode_index"]))
+        return counted[1]
+
     def compute_group(self, spec, system, method_values, arrays):
         solution = modes(system, spec.stiffness_model, rigid=True)
-        n = len(self.extra_coords(spec)["mode_index"])
+        n = self._mode_count(spec)
         return {
             "natural_frequency": _pad(solution.frequency, np.nan, n),
             "mode_type": _pad(np.array(solution.types, dtype=object), "", n),
