@@ -29,10 +29,12 @@ from .methods import METHODS, check_stiffness
 from .progress import Progress, new_topic, reporter
 from .schedulers import (
     AUTO_SECONDS,
+    WorkerRetired,
     check_scheduler,
     choose_scheduler,
     open_executor,
     release_core,
+    worker_closing,
 )
 from .store.format import (
     BLOCK_DONE,
@@ -210,17 +212,38 @@ def run_block(task, previous=None) -> tuple[int, int, int, str, int]:
             if before is not None and state is None and copied < layout.size(block):
                 raise RuntimeError(_NO_STATE.format(before=before))
         else:
-            result = method.compute(spec, values, state, reporter(topic, block))
+            result = method.compute(spec, values, state, _stopping(reporter(topic, block)))
         status = BLOCK_PARTIAL if result.n_failed else BLOCK_DONE
         message = "; ".join(result.messages)
+    except WorkerRetired:
+        raise  # nothing to record: another worker computes this block
     except Exception as err:  # noqa: BLE001 - recorded in the store, the survey goes on
         result = method.empty(spec, values, POINT_FAILED)
         status, message = BLOCK_FAILED, f"{type(err).__name__}: {err}"
         copied = 0
     seconds = time.perf_counter() - start
     release_core()  # the next block computes while this one writes
+    if worker_closing():
+        raise WorkerRetired(_RETIRED)
     write_block(store, layout, block, result, status, message, seconds, lease=fence)
     return block, status, result.n_failed, message, copied
+
+
+_RETIRED = "the worker closed before the block was written: another worker computes it"
+
+
+def _stopping(report):
+    """The progress callback of a block, which also stops it (WorkerRetired) once its
+    Dask worker is closing: a worker retiring at its lifetime then exits within a
+    point, not a whole block, so its batch job ends inside its walltime margin."""
+
+    def report_or_stop(points: int) -> None:
+        if worker_closing():
+            raise WorkerRetired(_RETIRED)
+        if report is not None:
+            report(points)
+
+    return report_or_stop
 
 
 _NO_STATE = (

@@ -20,11 +20,13 @@ __all__ = [
     "AUTO_SECONDS",
     "SCHEDULERS",
     "Executor",
+    "WorkerRetired",
     "check_scheduler",
     "choose_scheduler",
     "jobqueue_cluster",
     "open_executor",
     "release_core",
+    "worker_closing",
 ]
 
 SCHEDULERS = ("auto", "local", "threads", "synchronous", "slurm", "pbs")
@@ -183,6 +185,10 @@ class CancelledError(RuntimeError):
     """A block not run because its run had stopped."""
 
 
+class WorkerRetired(RuntimeError):
+    """A block computed on a Dask worker that closed before it was written."""
+
+
 _core = threading.local()  # .release: how the task on this thread gives up its core
 
 
@@ -195,7 +201,7 @@ def release_core() -> None:
     if release is not None:
         _core.release = None
         release()
-    elif "distributed" in sys.modules:  # not imported: not in a Dask worker
+    else:
         _secede_unless_closing()
 
 
@@ -204,20 +210,44 @@ def _secede_unless_closing() -> None:
 
     A closing worker (retired at its lifetime, scaled down, stopped) shuts its pool
     down holding distributed's `threads_lock` while it joins the pool's threads, and
-    `secede` takes that lock: a task seceding then would wait forever, and the job
-    be killed mid-write (a retiring batch job ended CANCELLED 15 s later, not
-    COMPLETED). A task on a closing worker stays in the pool, writes and returns."""
-    from distributed import get_worker, secede
-    from distributed.core import Status
+    `secede` takes that lock: a task seceding then would wait for the join's timeout,
+    and the job be killed meanwhile (a retiring batch job ended CANCELLED, not
+    COMPLETED). A task on a closing worker stays in the pool and returns."""
+    worker = _dask_worker()
+    if worker is not None and not _closing(worker):
+        from distributed import secede
+
+        secede()
+
+
+def worker_closing() -> bool:
+    """True in a task on a Dask worker that is retiring or closing. The scheduler
+    has already handed that worker's tasks to others (a retired worker's running
+    tasks are recomputed elsewhere, its results dropped), so such a task must not
+    write: its chunks would have two writers, and the batch job may be cancelled
+    mid-write. False anywhere else."""
+    worker = _dask_worker()
+    return worker is not None and _closing(worker)
+
+
+def _dask_worker():
+    """The Dask worker this task runs on, or None."""
+    if "distributed" not in sys.modules:  # not imported: not in a Dask worker
+        return None
+    from distributed import get_worker
 
     try:
-        worker = get_worker()
-    except ValueError:  # not in a Dask worker
-        return
+        return get_worker()
+    except ValueError:
+        return None
+
+
+def _closing(worker) -> bool:
+    from distributed.core import Status
+
     pool = worker.executors.get("default")
-    if worker.status != Status.running or getattr(pool, "_shutdown", False):
-        return
-    secede()
+    closing = (Status.closing_gracefully, Status.closing, Status.closed, Status.failed)
+    return worker.status in closing or getattr(pool, "_shutdown", False)
 
 
 def cores() -> int:

@@ -345,11 +345,12 @@ _stayed = []  # whether the task was still one of its pool's threads after relea
 def _computed_then_released() -> int:
     from distributed import get_worker
 
-    from survey.engine.schedulers import release_core
+    from survey.engine.schedulers import release_core, worker_closing
 
     _go.wait(60)
     release_core()
-    _stayed.append(threading.current_thread() in get_worker().executors["default"]._threads)
+    pool = get_worker().executors["default"]
+    _stayed.append((threading.current_thread() in pool._threads, worker_closing()))
     return 1
 
 
@@ -376,5 +377,59 @@ def test_a_block_finishing_on_a_closing_worker_stays_in_its_pool():
     _stayed.clear()
     asyncio.run(scenario())
     # It did not secede (which would have waited for the close's timeout), so the
-    # close joined it when it returned.
-    assert _stayed == [True]
+    # close joined it when it returned; and it knew its worker was closing.
+    assert _stayed == [(True, True)]
+
+
+SWEEP_SPEC = """\
+name = "closing"
+method = "timedomain"
+system = "bahk2013-1"
+[parameters]
+damping_ratio = 0.05
+cycles = 4
+record_cycles = 2
+steady_tolerance = 0.0
+[grid]
+mesh_frequency = { start = "2200 Hz", stop = "2000 Hz", num = 6 }
+"""
+
+
+def test_a_block_whose_worker_closes_stops_within_a_point_and_writes_nothing(
+    tmp_path, monkeypatch
+):
+    """The scheduler gives a retiring worker's running blocks to other workers: such
+    a block stops at its next point, and neither its values nor its status are
+    written (its chunks would have two writers)."""
+    import pickle
+
+    from survey.engine import run
+    from survey.engine.blocks import plan_blocks
+    from survey.engine.methods import METHODS
+    from survey.engine.schedulers import WorkerRetired, worker_closing
+    from survey.engine.store.write import create_store
+    from survey.spec.model import parse_spec
+
+    assert not worker_closing()  # not on a Dask worker
+    spec = parse_spec(SWEEP_SPEC)
+    method = METHODS[spec.method]
+    layout = plan_blocks(spec, method)
+    store = tmp_path / "closing.zarr"
+    create_store(store, spec, method, layout)
+    before = read_block_status(store)[0].copy()
+    asked = []
+
+    def closing_after_the_first_point() -> bool:
+        asked.append(1)
+        return len(asked) > 1
+
+    monkeypatch.setattr(run, "worker_closing", closing_after_the_first_point)
+    task = (str(store), spec.text, pickle.dumps(spec.systems), layout.chunks, 0, None, None, None)
+    with pytest.raises(WorkerRetired):
+        run.run_block(task)
+    # Asked after each point: the second stopped it (asked once more as its group
+    # ended); running to the end would have asked once per point of the sweep.
+    assert layout.size(0) == 6 and len(asked) == 3
+    np.testing.assert_array_equal(read_block_status(store)[0], before)
+    with xr.open_zarr(store) as ds:
+        assert np.isnan(ds["sun_rotation_rms"].values).all()
