@@ -1,0 +1,137 @@
+"""The perturbation method's work beyond its kernel, and what two threads cost each other.
+
+On the blocks of the 1e7-point overhead survey (OVERHEAD_SPEC: 8 blocks of 125 relief
+starts x 10000 relief amounts), side by side in one run, each the best of REPEATS
+rounds, the rounds interleaved so that other load hits every figure alike:
+
+- the bare kernel (PerturbationSolution.peaks + .mesh_forces over each block) and
+  Method.compute (the same outputs as the store gets them) in one thread;
+- both with the 8 blocks shared by 2 threads of one process (a pool like the
+  engine's `--scheduler threads`), and by 2 processes, for comparison.
+
+The method's overhead is compute / kernel on one thread; the threads' contention is
+the speed-up of 2 threads over 1 (2.0 when they do not slow each other), beside that
+of 2 processes.
+
+Run: cd benchmarks && python perturbation_method.py (about a minute on 2 cores).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per thread, as a worker has
+
+import time  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor  # noqa: E402
+
+from _engine import OVERHEAD_SPEC, OtherLoad  # noqa: E402
+from _results import markdown_table, write_section  # noqa: E402
+from engine_overhead import KERNEL, block_values  # noqa: E402
+
+from survey.engine.blocks import plan_blocks  # noqa: E402
+from survey.engine.methods import METHODS  # noqa: E402
+from survey.gears import PerturbationSolution  # noqa: E402
+from survey.spec.model import parse_spec  # noqa: E402
+
+REPEATS = 3
+WORKERS = 2
+
+_SPEC = parse_spec(OVERHEAD_SPEC)
+_METHOD = METHODS[_SPEC.method]
+_LAYOUT = plan_blocks(_SPEC, _METHOD)
+
+
+def kernel(block: int) -> None:
+    """The bare kernel on block `block`: the PerturbationSolution calls behind the
+    method's outputs, on a solution of its own (as each group builds one)."""
+    values = block_values(_SPEC, _LAYOUT, block)
+    solution = PerturbationSolution(_SPEC.base_system(), "fourier", 1)
+    for call in KERNEL:
+        getattr(solution, call)(
+            sun_tpm_start=values["sun_tpm_start"][:, None],
+            sun_tpm_amount=values["sun_tpm_amount"][None, :],
+        )
+
+
+def compute(block: int) -> None:
+    """Method.compute on block `block` (its result dropped, as the kernel's is)."""
+    _METHOD.compute(_SPEC, block_values(_SPEC, _LAYOUT, block))
+
+
+STEPS = {"kernel": kernel, "Method.compute": compute}
+
+
+def one_thread(step) -> float:
+    """Seconds of `step` over every block in turn, in this thread."""
+    start = time.perf_counter()
+    for block in range(_LAYOUT.n_blocks):
+        step(block)
+    return time.perf_counter() - start
+
+
+def pooled(pool, step) -> float:
+    """Wall seconds of `step` over every block, shared by the workers of `pool`."""
+    start = time.perf_counter()
+    list(pool.map(step, range(_LAYOUT.n_blocks)))
+    return time.perf_counter() - start
+
+
+def measure():
+    """{(step, how): best seconds over every block} and the other load meanwhile."""
+    best = {}
+    with (
+        ThreadPoolExecutor(WORKERS) as threads,
+        ProcessPoolExecutor(WORKERS) as processes,
+        OtherLoad() as load,
+    ):
+        for step in STEPS.values():  # warm every worker: imports, caches
+            one_thread(step)
+            pooled(threads, step)
+            pooled(processes, step)
+        for _ in range(REPEATS):
+            for name, step in STEPS.items():
+                for how, seconds in (
+                    ("1 thread", lambda s=step: one_thread(s)),
+                    (f"{WORKERS} threads", lambda s=step: pooled(threads, s)),
+                    (f"{WORKERS} processes", lambda s=step: pooled(processes, s)),
+                ):
+                    t = seconds()
+                    best[name, how] = min(best.get((name, how), t), t)
+    return best, load
+
+
+def report(best, load) -> str:
+    hows = ("1 thread", f"{WORKERS} threads", f"{WORKERS} processes")
+    rows = [[name] + [f"{best[name, how]:.3f}" for how in hows] for name in STEPS]
+    rows.append(
+        ["Method.compute / kernel"]
+        + [f"{best['Method.compute', how] / best['kernel', how]:.2f}" for how in hows]
+    )
+    speedups = [
+        [name] + [f"{best[name, '1 thread'] / best[name, how]:.2f}" for how in hows[1:]]
+        for name in STEPS
+    ]
+    n = _SPEC.size
+    return f"""
+OVERHEAD_SPEC: {n:.0e} points in {_LAYOUT.n_blocks} blocks of
+{" x ".join(map(str, _LAYOUT.chunks))}; kernel = PerturbationSolution.{" + .".join(KERNEL)}
+per block; Method.compute = the method's block (every output as the store gets it).
+Seconds over all {_LAYOUT.n_blocks} blocks, best of {REPEATS} interleaved rounds after a
+warm-up round; OMP_NUM_THREADS={os.environ["OMP_NUM_THREADS"]}. Other load meanwhile: {load}.
+
+{markdown_table(["step [s]", *hows], rows)}
+
+Speed-up over 1 thread ({WORKERS}.00: the workers do not slow each other):
+
+{markdown_table(["step", *hows[1:]], speedups)}
+"""
+
+
+def main():
+    best, load = measure()
+    write_section("Perturbation method: overhead and thread contention", report(best, load))
+
+
+if __name__ == "__main__":
+    main()
