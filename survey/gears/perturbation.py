@@ -32,12 +32,15 @@ import numpy as np
 
 from .modes import ModalSolution, modes
 from .parameters import GearSystem, ParameterError, relief_length_valid
+from .slabs import piece, piece_shape, slabs
 from .stiffness import MESHES, mesh_stiffness, mesh_timing, planet_delays
 from .tpm import excitation_harmonics
 
 __all__ = [
     "EXCITATION_TOLERANCE",
+    "MESH_FORCE_OUTPUTS",
     "PEAK_OUTPUTS",
+    "RESONANCE_OUTPUTS",
     "PerturbationSolution",
     "equally_spaced",
     "excited_by_rule",
@@ -48,6 +51,9 @@ __all__ = [
 # sums of exactly cancelling phases are round-off, about 1e-16 of their terms.
 EXCITATION_TOLERANCE = 1e-9
 PEAK_OUTPUTS = ("sun_rotation_peak", "planet_rotation_peak", "planet_translation_peak")
+_FORCE_QUANTITIES = ("mesh_force_amplitude", "dynamic_factor")
+MESH_FORCE_OUTPUTS = tuple(f"{m}_{q}" for m in MESHES for q in _FORCE_QUANTITIES)
+RESONANCE_OUTPUTS = PEAK_OUTPUTS + MESH_FORCE_OUTPUTS
 
 
 def response_coordinates(solution: ModalSolution, column: int) -> dict[str, float]:
@@ -117,6 +123,16 @@ class _Coefficients:
     beta: dict  # mesh -> coefficient of F^(1) [kg^-1/2]
 
 
+@dataclass(frozen=True)
+class _Prepared:
+    """The per-shape work of one call over relief arguments, broadcasting over `shape`."""
+
+    amounts: dict  # mesh -> A [m]
+    mean_excitation: dict  # mesh -> F^(0) [N/m] per metre of relief
+    variants: list  # (points that use it, p, {mesh: slope s_m}) of each variant used
+    shape: tuple  # the broadcast shape of Xi_3
+
+
 class PerturbationSolution:
     """Perturbation solution of one system, stiffness model, rotational mode and
     mesh order.
@@ -166,6 +182,14 @@ class PerturbationSolution:
         self._beta = {m: -complex(v @ (self._phase[m] @ self._b[m])) for m in MESHES}
         self._v = v
         self._k0 = {m: mesh_stiffness(system, m, stiffness_model, False).mean for m in MESHES}
+        # per planet of each mesh: the mean force under torque [N], under the mean
+        # excitation of a unit A F^(0) of each mesh [1], and the force amplitude per
+        # unit modal amplitude, k_0 |b_n . v_i| [N kg^-1/2 m^-1]
+        self._torque_loads = {m: self._k0[m] * (self._b[m] @ self._x_torque) for m in MESHES}
+        self._unit_loads = {
+            m: {e: self._k0[m] * (self._b[m] @ self._x_unit[e]) for e in MESHES} for m in MESHES
+        }
+        self._swing = {m: self._k0[m] * np.abs(self._b[m] @ self._v) for m in MESHES}
         self._coefficients = {}
 
     def _relief(
@@ -271,13 +295,45 @@ class PerturbationSolution:
         slopes = {m: c.alpha[m] * shapes[m][0] + c.beta[m] * shapes[m][1] for m in MESHES}
         return c.p, slopes
 
-    def _amounts_and_slopes(self, **relief) -> tuple[dict, dict]:
-        """({mesh: amount [m]}, {mesh: (F^(0), F^(1)) [N/m]}) as arrays; the relief-shape
-        work is done once per distinct start."""
+    def _prepare(self, relief: dict) -> _Prepared:
+        """The per-shape work of a call over `relief` (the `_relief` arguments): amounts,
+        unit excitations (once per distinct start) and the variants of the coefficients
+        that some point uses."""
         given = self._relief(**relief)
         amounts = {m: np.asarray(given[m][0], dtype=float) for m in MESHES}
-        slopes = {m: self.shape_excitation(given[m][1], m) for m in MESHES}
-        return amounts, slopes
+        shapes = {m: self.shape_excitation(given[m][1], m) for m in MESHES}
+        positive = {m: amounts[m] > 0 for m in MESHES}
+        variants = []
+        for sun_tpm in (False, True):
+            for ring_tpm in (False, True):
+                chosen = (positive["sun"] == sun_tpm) & (positive["ring"] == ring_tpm)
+                if np.any(chosen):
+                    p, slopes = self.affine(sun_tpm, ring_tpm, shapes)
+                    variants.append((np.asarray(chosen), p, slopes))
+        shape = np.broadcast_shapes(
+            *(np.shape(x) for m in MESHES for x in (amounts[m], *shapes[m]))
+        )
+        return _Prepared(amounts, {m: shapes[m][0] for m in MESHES}, variants, shape)
+
+    def _xi3_slab(self, prepared: _Prepared, index: tuple, ndim: int, out: np.ndarray) -> None:
+        """Xi_3 of slab `index` of an ndim-axis shape into `out` [N kg^-1/2]: p + sum_m
+        A_m s_m in the variant each point's amounts choose, in that order of operations."""
+        amounts = {m: piece(prepared.amounts[m], index, ndim) for m in MESHES}
+        first, *rest = MESHES
+        for chosen, p, slopes in prepared.variants:
+            chosen = piece(chosen, index, ndim)
+            if not np.any(chosen):
+                continue
+            # Most points share one variant (amounts > 0): it is written in place.
+            whole = bool(np.all(chosen))
+            value = out if whole else np.empty_like(out)
+            np.multiply(amounts[first], piece(slopes[first], index, ndim), out=value)
+            value += 0  # as a sum from 0: a -0.0 term becomes +0.0
+            for m in rest:
+                value += amounts[m] * piece(slopes[m], index, ndim)
+            value += p
+            if not whole:
+                np.copyto(out, value, where=np.broadcast_to(chosen, out.shape))
 
     def xi3(
         self, sun_tpm_amount=None, sun_tpm_start=None, ring_tpm_amount=None, ring_tpm_start=None
@@ -286,37 +342,21 @@ class PerturbationSolution:
 
         Amounts [m] and starts [rad] default to the system's own values. The
         relief-shape work is done once per distinct start, the amounts are a
-        multiply-add (Xi_3 is affine in them). Shapes out of range give NaN.
+        multiply-add (Xi_3 is affine in them), slab by slab (`survey.gears.slabs`).
+        Shapes out of range give NaN.
         """
-        amounts, slopes = self._amounts_and_slopes(
-            sun_tpm_amount=sun_tpm_amount,
-            sun_tpm_start=sun_tpm_start,
-            ring_tpm_amount=ring_tpm_amount,
-            ring_tpm_start=ring_tpm_start,
+        prepared = self._prepare(
+            {
+                "sun_tpm_amount": sun_tpm_amount,
+                "sun_tpm_start": sun_tpm_start,
+                "ring_tpm_amount": ring_tpm_amount,
+                "ring_tpm_start": ring_tpm_start,
+            }
         )
-        # Most points share one variant (amounts > 0), so the variants are applied as
-        # full-array updates only where some point uses them.
-        positive = {m: amounts[m] > 0 for m in MESHES}
-        shape = np.broadcast_shapes(
-            *(np.shape(x) for m in MESHES for x in (amounts[m], *slopes[m]))
-        )
+        shape = prepared.shape
         out = np.empty(shape, dtype=complex)
-        for sun_tpm in (False, True):
-            for ring_tpm in (False, True):
-                chosen = (positive["sun"] == sun_tpm) & (positive["ring"] == ring_tpm)
-                if not np.any(chosen):
-                    continue
-                c = self.coefficients(sun_tpm, ring_tpm)
-                value = c.p + sum(
-                    amounts[m] * (c.alpha[m] * slopes[m][0] + c.beta[m] * slopes[m][1])
-                    for m in MESHES
-                )
-                if np.all(chosen):
-                    out[...] = value
-                else:
-                    np.copyto(
-                        out, np.broadcast_to(value, shape), where=np.broadcast_to(chosen, shape)
-                    )
+        for index in slabs(shape):
+            self._xi3_slab(prepared, index, len(shape), out[(*index, Ellipsis)])
         return out
 
     def static_deflection(
@@ -435,8 +475,9 @@ class PerturbationSolution:
 
     def peak_modal_amplitude(self, damping_ratio=None, **relief) -> np.ndarray:
         """a_i = |Xi_3| / (w_i^2 zeta_i) [kg^1/2 m] (Eq. 29)."""
-        zeta = self.system.damping_ratio if damping_ratio is None else damping_ratio
-        return np.abs(self.xi3(**relief)) / (self.omega**2 * np.asarray(zeta))
+        return self.resonance(damping_ratio, names=("modal_amplitude",), **relief)[
+            "modal_amplitude"
+        ]
 
     def mean_mesh_forces(self, **relief) -> dict[str, np.ndarray]:
         """Mean mesh force P_n of every planet's mesh [N], {mesh: (..., N)} broadcast
@@ -445,23 +486,33 @@ class PerturbationSolution:
         P_n = k_0 b_n . x_s - A F^(0), x_s the static deflection of K0 x_s = F + E^(0)
         and k_0 the mean stiffness in K0, so the sun meshes balance the input torque.
         """
-        excited = self._excited(**relief)
-        return {m: np.stack(list(self._planet_mean_forces(m, excited)), axis=-1) for m in MESHES}
+        prepared = self._prepare(relief)
+        excited = self._excited(prepared.amounts, prepared.mean_excitation)
+        return {
+            m: np.stack([self._mean_force(m, n, excited) for n in range(len(self._b[m]))], -1)
+            for m in MESHES
+        }
 
-    def _excited(self, **relief) -> dict[str, np.ndarray]:
-        """A_e F_e^(0) of each mesh type e, broadcast over the relief arguments."""
-        amounts, slopes = self._amounts_and_slopes(**relief)
-        return {e: amounts[e] * slopes[e][0] for e in MESHES}
+    @staticmethod
+    def _excited(amounts: dict, mean_excitation: dict) -> dict[str, np.ndarray]:
+        """A_e F_e^(0) of each mesh type e [N] from amounts [m] and F_e^(0) [N/m]."""
+        return {e: amounts[e] * mean_excitation[e] for e in MESHES}
 
-    def _planet_mean_forces(self, mesh: str, excited: dict):
-        """P_n of each planet's `mesh` mesh in turn [N] from `_excited`: one planet at
-        a time keeps the arrays the size of the survey block (a (..., N) array of a
-        large block costs ten times the arithmetic)."""
-        b, k0 = self._b[mesh], self._k0[mesh]
-        static = k0 * (b @ self._x_torque)  # (N,)
-        unit = {e: k0 * (b @ self._x_unit[e]) for e in MESHES}
-        for n in range(static.size):
-            yield static[n] + sum(excited[e] * unit[e][n] for e in MESHES) - excited[mesh]
+    def _mean_force(self, mesh: str, n: int, excited: dict, out=None) -> np.ndarray:
+        """P_n of planet n's `mesh` mesh [N] from `_excited`, into `out` if given:
+        k_0 b_n . x_torque + sum_e A_e F_e^(0) k_0 b_n . x_e - A F^(0), summed in
+        that order (the sum over e from 0) for the same bits at any slab."""
+        if out is None:
+            out = np.empty(np.broadcast_shapes(*(np.shape(excited[e]) for e in MESHES)))
+        unit = self._unit_loads[mesh]
+        first, *rest = MESHES
+        np.multiply(excited[first], unit[first][n], out=out)
+        out += 0  # as a sum from 0: a -0.0 term becomes +0.0
+        for e in rest:
+            out += excited[e] * unit[e][n]
+        out += self._torque_loads[mesh][n]
+        out -= excited[mesh]
+        return out
 
     def mesh_forces(self, damping_ratio=None, **relief) -> dict[str, np.ndarray]:
         """First-order mesh forces at resonance, per mesh type ("sun", "ring").
@@ -479,20 +530,79 @@ class PerturbationSolution:
         smaller by a factor of order zeta) and tooth separation, which caps the force
         swing below at zero but leaves the peak P_n + amplitude.
         """
-        a = np.asarray(self.peak_modal_amplitude(damping_ratio, **relief))
-        excited = self._excited(**relief)
-        out = {}
-        for m in MESHES:
-            swing = self._k0[m] * np.abs(self._b[m] @ self._v)  # (N,) per unit amplitude
-            out[f"{m}_mesh_force_amplitude"] = a * swing.max()
-            peak = mean_peak = -np.inf
-            for n, mean in enumerate(self._planet_mean_forces(m, excited)):
-                peak = np.maximum(peak, mean + a * swing[n])
-                mean_peak = np.maximum(mean_peak, mean)
-            out[f"{m}_dynamic_factor"] = peak / mean_peak
-        return out
+        return self.resonance(damping_ratio, names=MESH_FORCE_OUTPUTS, **relief)
 
     def peaks(self, damping_ratio=None, **relief) -> dict[str, np.ndarray]:
         """Peak physical amplitudes [m] of PEAK_OUTPUTS at resonance (Eq. 29)."""
-        a = self.peak_modal_amplitude(damping_ratio, **relief)
-        return {name: a * self.coordinates[name] for name in PEAK_OUTPUTS}
+        return self.resonance(damping_ratio, names=PEAK_OUTPUTS, **relief)
+
+    def resonance(
+        self, damping_ratio=None, names=RESONANCE_OUTPUTS, out=None, **relief
+    ) -> dict[str, np.ndarray]:
+        """The resonant response quantities `names` (of "modal_amplitude", PEAK_OUTPUTS
+        and MESH_FORCE_OUTPUTS: `peak_modal_amplitude`, `peaks`, `mesh_forces`) in one
+        pass over the points, Xi_3 computed once, broadcast over the arguments.
+
+        Parameters
+        ----------
+        damping_ratio : zeta [1] (default: the system's)
+        names : the quantities wanted
+        out : {name: array} to write them into, each of the arguments' broadcast shape
+            (or one they broadcast to); the arrays are returned as they are
+        relief : sun/ring TPM amounts [m] and starts [rad] (defaults: the system's)
+
+        Notes
+        -----
+        The points are evaluated a slab at a time (`survey.gears.slabs`): every
+        intermediate stays the size of a slab, and each point's arithmetic is that of
+        the whole-array formulas, bit for bit.
+        """
+        zeta = self.system.damping_ratio if damping_ratio is None else damping_ratio
+        divisor = self.omega**2 * np.asarray(zeta)
+        prepared = self._prepare(relief)
+        given = out or {}
+        shape = np.broadcast_shapes(
+            prepared.shape, divisor.shape, *(np.shape(given[n]) for n in given)
+        )
+        if any(np.shape(given[n]) != shape for n in given):
+            raise ValueError(f"out arrays must all have the shape {shape} of the points")
+        results = {n: given[n] if n in given else np.empty(shape) for n in names}
+        forces = [m for m in MESHES if {f"{m}_{q}" for q in _FORCE_QUANTITIES} & set(names)]
+        for index in slabs(shape):
+            at = (*index, Ellipsis)
+            xi = np.empty(piece_shape(prepared.shape, index, len(shape)), dtype=complex)
+            self._xi3_slab(prepared, index, len(shape), xi)
+            a = np.divide(np.abs(xi), piece(divisor, index, len(shape)))  # Eq. (29)
+            if "modal_amplitude" in results:
+                results["modal_amplitude"][at] = a
+            for name in PEAK_OUTPUTS:
+                if name in results:
+                    np.multiply(a, self.coordinates[name], out=results[name][at])
+            if forces:
+                self._mesh_forces_slab(prepared, index, len(shape), a, forces, results)
+        return results if out is not None or shape else {n: v[()] for n, v in results.items()}
+
+    def _mesh_forces_slab(self, prepared, index, ndim, a, meshes, results) -> None:
+        """The MESH_FORCE_OUTPUTS of `meshes` in `results` at slab `index` from the modal
+        amplitude `a` of the slab (`mesh_forces`)."""
+        at = (*index, Ellipsis)
+        excited = self._excited(
+            {e: piece(prepared.amounts[e], index, ndim) for e in MESHES},
+            {e: piece(prepared.mean_excitation[e], index, ndim) for e in MESHES},
+        )
+        mean = np.empty(np.broadcast_shapes(*(np.shape(excited[e]) for e in MESHES)))
+        mean_peak, peak, swung = np.empty_like(mean), np.empty_like(a), np.empty_like(a)
+        for m in meshes:
+            swing = self._swing[m]  # (N,) per unit modal amplitude
+            if f"{m}_mesh_force_amplitude" in results:
+                np.multiply(a, swing.max(), out=results[f"{m}_mesh_force_amplitude"][at])
+            if f"{m}_dynamic_factor" not in results:
+                continue
+            for n in range(swing.size):
+                self._mean_force(m, n, excited, out=mean)
+                np.multiply(a, swing[n], out=swung)
+                swung += mean
+                # the maxima over the planets start from -inf: a NaN point stays NaN
+                np.maximum(peak if n else -np.inf, swung, out=peak)
+                np.maximum(mean_peak if n else -np.inf, mean, out=mean_peak)
+            np.divide(peak, mean_peak, out=results[f"{m}_dynamic_factor"][at])

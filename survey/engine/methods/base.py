@@ -93,21 +93,39 @@ class BlockResult:
         return int((self.status == POINT_FAILED).sum())
 
     def fail(self, index: tuple, message: str) -> None:
-        """Every point of `index` failed, for the reason `message`."""
+        """Every point of `index` failed, for the reason `message`: missing values."""
         self.status[index] = POINT_FAILED
         self.messages.append(message)
+        for target in self.targets(index).values():
+            target[...] = _missing(target)
 
-    def fill(self, index: tuple, values: dict, shape: tuple) -> int:
+    def targets(self, index: tuple) -> dict:
+        """Each output at `index` (a group's points): views to write the group into."""
+        return {name: values[index + (Ellipsis,)] for name, values in self.outputs.items()}
+
+    def fill(self, index: tuple, values: dict, shape: tuple, targets=None) -> int:
         """Write a group's `values` (store names; `_invalid`: a mask of points that
-        failed) at `index`, each broadcast over the group's `shape`; the number of
-        invalid points is returned, their status set to failed."""
+        failed) at `index`, each broadcast over the group's `shape`, into `targets`
+        (default: `targets(index)`); a value that is its target (written in place)
+        stays, an output without a value is missing. The number of invalid points is
+        returned, their status set to failed."""
+        targets = self.targets(index) if targets is None else targets
         bad = np.broadcast_to(values.pop("_invalid", False), shape)
         for name, value in values.items():
-            target = self.outputs[name][index + (Ellipsis,)]
-            target[...] = np.broadcast_to(value, shape + target.shape[len(shape) :])
-        if np.any(bad):
+            target = targets[name]
+            if value is not target:
+                target[...] = np.broadcast_to(value, shape + target.shape[len(shape) :])
+        for name in targets.keys() - values.keys():
+            targets[name][...] = _missing(targets[name])
+        invalid = int(np.count_nonzero(bad))
+        if invalid:
             self.status[index] = np.where(bad, POINT_FAILED, self.status[index])
-        return int(bad.sum())
+        return invalid
+
+
+def _missing(values: np.ndarray):
+    """The missing value of an output array: NaN, or "" for strings."""
+    return "" if values.dtype == object else np.nan
 
 
 @dataclass(frozen=True)
@@ -182,6 +200,7 @@ class Method:
     group_cost = 1e-3  # one GearSystem: modes and set-up [s]
     point_cost = 1e-7  # one point of the vectorised axes [s]
     invalid = "point(s) failed"  # what compute_group's "_invalid" mask means
+    writes_in_place = False  # compute_group gets its group's output views as "_out"
 
     def is_vector(self, spec, axis: str) -> bool:
         """Whether `axis` is vectorised; the sample axis is when every sampled name is."""
@@ -216,18 +235,19 @@ class Method:
         points = math.prod(n for a, n in chunks.items() if self.is_vector(spec, a))
         return groups * (self.group_cost + points * self.point_seconds(spec))
 
-    def empty(self, spec, values: dict, point_status: int) -> BlockResult:
-        """A block of missing values (NaN, "") with every point at `point_status`."""
+    def empty(self, spec, values: dict, point_status: int, missing: bool = True) -> BlockResult:
+        """A block of missing values (NaN, "") with every point at `point_status`;
+        with missing=False its outputs are left unwritten, for `compute` to write each
+        point once."""
         shape = tuple(len(v) for v in values.values())
         extra = {d: len(c) for d, c in self.extra_coords(spec).items()}
         outputs = {}
         for out in self.outputs_for(spec):
             full = shape + tuple(extra[d] for d in out.extra_dims)
-            outputs[out.name] = np.full(
-                full,
-                "" if out.dtype == "str" else np.nan,
-                dtype=object if out.dtype == "str" else out.dtype,
-            )
+            dtype = object if out.dtype == "str" else out.dtype
+            outputs[out.name] = np.empty(full, dtype=dtype)
+            if missing:
+                outputs[out.name][...] = _missing(outputs[out.name])
         status = np.full(shape, point_status, dtype=np.int8)
         return BlockResult(outputs=outputs, status=status, messages=[])
 
@@ -238,31 +258,41 @@ class Method:
         segmented sweep holds a single group); the block's own end state is returned
         in BlockResult.state.
         progress: called with the number of points just finished, after each group (a
-        sweep: after each of its points)."""
-        block = self.empty(spec, values, POINT_OK)
+        sweep: after each of its points).
+
+        The groups partition the block, so each point of every output is written once:
+        by `fill`, by `fail`, or by compute_group itself into the views it gets as
+        `_out` (a group spanning the whole block writes straight into the block)."""
+        block = self.empty(spec, values, POINT_OK, missing=False)
         vector_axes = [a for a in values if self.is_vector(spec, a)]
         arrays = vector_arrays(spec, values, vector_axes)
         shape = tuple(len(values[a]) for a in vector_axes)
         for group in groups(spec, values, [a for a in values if a not in vector_axes]):
-            result, error = self._group(spec, group, arrays, state, progress, math.prod(shape))
+            targets = block.targets(group.index)
+            result, error = self._group(
+                spec, group, arrays, state, progress, math.prod(shape), targets
+            )
             if error is not None:
                 block.fail(group.index, f"{group.where or 'all points'}: {error}")
                 continue
             block.state = result.pop("_end_state", None)
-            bad = block.fill(group.index, result, shape)
+            bad = block.fill(group.index, result, shape, targets)
             if bad:
                 where = group.where
                 block.messages.append(f"{where + ': ' if where else ''}{bad} {self.invalid}")
         return block
 
-    def _group(self, spec, group: Group, arrays: dict, state, progress, points: int):
-        """compute_group on one group's system and settings: (results, None), or
-        (None, the error) when it raises; `progress` hears of all `points` in the end."""
+    def _group(self, spec, group: Group, arrays: dict, state, progress, points: int, targets):
+        """compute_group on one group's system and settings, with the group's output
+        views `targets` as `_out` if it `writes_in_place`: (results, None), or (None,
+        the error) when it raises; `progress` hears of all `points` in the end."""
         counted = None if progress is None else _Counted(progress)
         try:
             overrides = {k: v for k, v in group.fixed.items() if k in SYSTEM_PARAMETERS}
             system = spec.resolve(group.fixed.get(SYSTEM_AXIS), overrides).system
             method_values = {k: group.fixed.get(k, spec.method_value(k)) for k in self.parameters}
+            if self.writes_in_place:
+                method_values["_out"] = targets
             if state is not None:
                 method_values["_state"] = state
             if counted is not None:
@@ -277,7 +307,9 @@ class Method:
     def compute_group(self, spec, system, method_values: dict, arrays: dict) -> dict:
         """The outputs of one group (store names, each broadcasting over the group's
         vectorised axes), `_invalid` (a mask of failed points) and, for a sweep,
-        `_end_state`."""
+        `_end_state`. A method that `writes_in_place` may write an output into its view
+        in method_values["_out"] (store name -> the group's points of the block's array,
+        vectorised axes in block order, then extra dims) and returned as that view."""
         raise NotImplementedError
 
 

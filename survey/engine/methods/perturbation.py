@@ -9,6 +9,7 @@ import numpy as np
 from ...gears import PEAK_OUTPUTS, PerturbationSolution, modes
 from ...gears.mesh_orders import available_orders, largest_unmodified, not_excited
 from ...gears.names import RELIEF_PARAMETERS
+from ...gears.perturbation import RESONANCE_OUTPUTS
 from ...gears.relief_optimum import optimal_amounts
 from ...gears.schema import PARAMETERS
 from ..outputs import method_outputs, optimum_outputs
@@ -88,6 +89,7 @@ class PerturbationMethod(Method):
     outputs = method_outputs(name)
     invalid = "point(s) with an invalid relief shape (relief length outside (0, contact_ratio/2])"
     vector_axes = vectorised(name)
+    writes_in_place = True
     group_cost = 3e-3
     point_cost = 1e-7
 
@@ -125,8 +127,9 @@ class PerturbationMethod(Method):
         }
         if spec.optimise:
             return result | _optimum(spec, system, solution, damping, relief)
-        peaks = solution.peaks(damping, **relief)
-        result.update({name: peaks[name] for name in PEAK_OUTPUTS})
-        result.update(solution.mesh_forces(damping, **relief))
-        result["_invalid"] = np.isnan(peaks["sun_rotation_peak"])
+        # the peaks and mesh forces in one pass, straight into the block's arrays
+        targets = method_values.get("_out") or {}
+        out = {name: targets[name] for name in RESONANCE_OUTPUTS if name in targets}
+        result.update(solution.resonance(damping, out=out or None, **relief))
+        result["_invalid"] = np.isnan(result["sun_rotation_peak"])
         return result
