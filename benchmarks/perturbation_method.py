@@ -42,43 +42,51 @@ _METHOD = METHODS[_SPEC.method]
 _LAYOUT = plan_blocks(_SPEC, _METHOD)
 
 
-def kernel(block: int) -> None:
+def kernel(block: int) -> float:
     """The bare kernel on block `block`: the PerturbationSolution calls behind the
-    method's outputs, on a solution of its own (as each group builds one)."""
+    method's outputs, on a solution of its own (as each group builds one); the CPU
+    seconds of its thread."""
     values = block_values(_SPEC, _LAYOUT, block)
+    start = time.thread_time()
     solution = PerturbationSolution(_SPEC.base_system(), "fourier", 1)
     for call in KERNEL:
         getattr(solution, call)(
             sun_tpm_start=values["sun_tpm_start"][:, None],
             sun_tpm_amount=values["sun_tpm_amount"][None, :],
         )
+    return time.thread_time() - start
 
 
-def compute(block: int) -> None:
-    """Method.compute on block `block` (its result dropped, as the kernel's is)."""
-    _METHOD.compute(_SPEC, block_values(_SPEC, _LAYOUT, block))
+def compute(block: int) -> float:
+    """Method.compute on block `block` (its result dropped, as the kernel's is); the
+    CPU seconds of its thread."""
+    values = block_values(_SPEC, _LAYOUT, block)
+    start = time.thread_time()
+    _METHOD.compute(_SPEC, values)
+    return time.thread_time() - start
 
 
 STEPS = {"kernel": kernel, "Method.compute": compute}
 
 
-def one_thread(step) -> float:
-    """Seconds of `step` over every block in turn, in this thread."""
+def one_thread(step) -> tuple[float, float]:
+    """(wall, CPU) seconds of `step` over every block in turn, in this thread."""
     start = time.perf_counter()
-    for block in range(_LAYOUT.n_blocks):
-        step(block)
-    return time.perf_counter() - start
+    cpu = sum(step(block) for block in range(_LAYOUT.n_blocks))
+    return time.perf_counter() - start, cpu
 
 
-def pooled(pool, step) -> float:
-    """Wall seconds of `step` over every block, shared by the workers of `pool`."""
+def pooled(pool, step) -> tuple[float, float]:
+    """(wall, CPU summed over the workers) seconds of `step` over every block, shared
+    by the workers of `pool`."""
     start = time.perf_counter()
-    list(pool.map(step, range(_LAYOUT.n_blocks)))
-    return time.perf_counter() - start
+    cpu = sum(pool.map(step, range(_LAYOUT.n_blocks)))
+    return time.perf_counter() - start, cpu
 
 
 def measure():
-    """{(step, how): best seconds over every block} and the other load meanwhile."""
+    """{(step, how): best (wall, CPU) seconds over every block, the fastest by wall}
+    and the other load meanwhile."""
     best = {}
     with (
         ThreadPoolExecutor(WORKERS) as threads,
@@ -97,19 +105,33 @@ def measure():
                     (f"{WORKERS} processes", lambda s=step: pooled(processes, s)),
                 ):
                     t = seconds()
-                    best[name, how] = min(best.get((name, how), t), t)
+                    best[name, how] = min(best.get((name, how), t), t)  # by wall time
     return best, load
 
 
 def report(best, load) -> str:
     hows = ("1 thread", f"{WORKERS} threads", f"{WORKERS} processes")
-    rows = [[name] + [f"{best[name, how]:.3f}" for how in hows] for name in STEPS]
+    wall = {key: seconds[0] for key, seconds in best.items()}
+    cpu = {key: seconds[1] for key, seconds in best.items()}
+    rows = [
+        [name] + [f"{wall[name, how]:.3f} ({cpu[name, how]:.3f})" for how in hows]
+        for name in STEPS
+    ]
     rows.append(
         ["Method.compute / kernel"]
-        + [f"{best['Method.compute', how] / best['kernel', how]:.2f}" for how in hows]
+        + [
+            f"{wall['Method.compute', how] / wall['kernel', how]:.2f} "
+            f"({cpu['Method.compute', how] / cpu['kernel', how]:.2f})"
+            for how in hows
+        ]
     )
     speedups = [
-        [name] + [f"{best[name, '1 thread'] / best[name, how]:.2f}" for how in hows[1:]]
+        [name]
+        + [
+            f"{wall[name, '1 thread'] / wall[name, how]:.2f} "
+            f"({cpu[name, how] / cpu[name, '1 thread']:.2f})"
+            for how in hows[1:]
+        ]
         for name in STEPS
     ]
     n = _SPEC.size
@@ -117,12 +139,15 @@ def report(best, load) -> str:
 OVERHEAD_SPEC: {n:.0e} points in {_LAYOUT.n_blocks} blocks of
 {" x ".join(map(str, _LAYOUT.chunks))}; kernel = PerturbationSolution.{" + .".join(KERNEL)}
 per block; Method.compute = the method's block (every output as the store gets it).
-Seconds over all {_LAYOUT.n_blocks} blocks, best of {REPEATS} interleaved rounds after a
+Seconds over all {_LAYOUT.n_blocks} blocks: wall time (in brackets the CPU time of the
+threads computing, summed), the best by wall time of {REPEATS} interleaved rounds after a
 warm-up round; OMP_NUM_THREADS={os.environ["OMP_NUM_THREADS"]}. Other load meanwhile: {load}.
 
 {markdown_table(["step [s]", *hows], rows)}
 
-Speed-up over 1 thread ({WORKERS}.00: the workers do not slow each other):
+Speed-up of the wall time over 1 thread ({WORKERS}.00: the workers do not slow each
+other) and, in brackets, the CPU time over that of 1 thread (1.00: no contention for
+memory or caches; waiting for the GIL is not CPU time):
 
 {markdown_table(["step", *hows[1:]], speedups)}
 """

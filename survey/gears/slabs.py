@@ -18,10 +18,13 @@ import numpy as np
 
 __all__ = ["SLAB_POINTS", "piece", "piece_shape", "slabs"]
 
-# Points of one slab: 2**14 complex numbers (256 KiB) and a few float arrays of that
-# size fit the 512 KiB L2 cache of a core of the benchmark machine
-# (benchmarks/perturbation_method.py measures the choice).
-SLAB_POINTS = 2**14
+# Points of one slab: the perturbation kernel's intermediates of a slab (a complex and
+# about eight float arrays, some 5 MB) stay in the 32 MB L3 cache of the benchmark
+# machine with two threads at work, and the Python work per slab (about a hundred
+# numpy calls, holding the GIL) is a few per cent of the slab's arithmetic; smaller
+# slabs cost more Python, larger ones more memory traffic
+# (benchmarks/perturbation_method.py).
+SLAB_POINTS = 2**16
 
 
 def slabs(shape: tuple) -> Iterator[tuple]:
