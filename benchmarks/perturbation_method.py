@@ -13,7 +13,9 @@ The method's overhead is compute / kernel on one thread; the threads' contention
 the speed-up of 2 threads over 1 (2.0 when they do not slow each other), beside that
 of 2 processes.
 
-Run: cd benchmarks && python perturbation_method.py (about a minute on 2 cores).
+Run: cd benchmarks && python perturbation_method.py (about a minute on 2 cores, plus the
+wait for a quiet machine; run again, up to three times in all, while other processes
+take more than 15 % of the machine).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per thread, as a worke
 import time  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor  # noqa: E402
 
-from _engine import OVERHEAD_SPEC, OtherLoad  # noqa: E402
+from _engine import OVERHEAD_SPEC, quietly  # noqa: E402
 from _results import markdown_table, write_section  # noqa: E402
 from engine_overhead import KERNEL, block_values  # noqa: E402
 
@@ -85,14 +87,9 @@ def pooled(pool, step) -> tuple[float, float]:
 
 
 def measure():
-    """{(step, how): best (wall, CPU) seconds over every block, the fastest by wall}
-    and the other load meanwhile."""
+    """{(step, how): best (wall, CPU) seconds over every block, the fastest by wall}."""
     best = {}
-    with (
-        ThreadPoolExecutor(WORKERS) as threads,
-        ProcessPoolExecutor(WORKERS) as processes,
-        OtherLoad() as load,
-    ):
+    with ThreadPoolExecutor(WORKERS) as threads, ProcessPoolExecutor(WORKERS) as processes:
         for step in STEPS.values():  # warm every worker: imports, caches
             one_thread(step)
             pooled(threads, step)
@@ -106,10 +103,10 @@ def measure():
                 ):
                     t = seconds()
                     best[name, how] = min(best.get((name, how), t), t)  # by wall time
-    return best, load
+    return best
 
 
-def report(best, load) -> str:
+def report(best, conditions) -> str:
     hows = ("1 thread", f"{WORKERS} threads", f"{WORKERS} processes")
     wall = {key: seconds[0] for key, seconds in best.items()}
     cpu = {key: seconds[1] for key, seconds in best.items()}
@@ -141,7 +138,7 @@ OVERHEAD_SPEC: {n:.0e} points in {_LAYOUT.n_blocks} blocks of
 per block; Method.compute = the method's block (every output as the store gets it).
 Seconds over all {_LAYOUT.n_blocks} blocks: wall time (in brackets the CPU time of the
 threads computing, summed), the best by wall time of {REPEATS} interleaved rounds after a
-warm-up round; OMP_NUM_THREADS={os.environ["OMP_NUM_THREADS"]}. Other load meanwhile: {load}.
+warm-up round; OMP_NUM_THREADS={os.environ["OMP_NUM_THREADS"]}. {conditions}
 
 {markdown_table(["step [s]", *hows], rows)}
 
@@ -154,8 +151,8 @@ memory or caches; waiting for the GIL is not CPU time):
 
 
 def main():
-    best, load = measure()
-    write_section("Perturbation method: overhead and thread contention", report(best, load))
+    best, conditions = quietly(measure)
+    write_section("Perturbation method: overhead and thread contention", report(best, conditions))
 
 
 if __name__ == "__main__":
