@@ -316,8 +316,9 @@ class PerturbationSolution:
         return _Prepared(amounts, {m: shapes[m][0] for m in MESHES}, variants, shape)
 
     def _xi3_slab(self, prepared: _Prepared, index: tuple, ndim: int, out: np.ndarray) -> None:
-        """Xi_3 of slab `index` of an ndim-axis shape into `out` [N kg^-1/2]: p + sum_m
-        A_m s_m in the variant each point's amounts choose, in that order of operations."""
+        """Xi_3 (Eq. 23) of slab `index` of an ndim-axis shape into `out` [N kg^-1/2]:
+        p + sum_m A_m s_m in the variant each point's amounts choose, in that order of
+        operations."""
         amounts = {m: piece(prepared.amounts[m], index, ndim) for m in MESHES}
         first, *rest = MESHES
         for chosen, p, slopes in prepared.variants:
