@@ -36,7 +36,7 @@ def slabs(shape: tuple) -> Iterator[tuple]:
     if axis >= len(shape):
         yield ()
         return
-    step = max(1, SLAB_POINTS // math.prod(shape[axis + 1 :]))
+    step = max(1, SLAB_POINTS // max(1, math.prod(shape[axis + 1 :])))  # 0: an empty axis
     for outer in np.ndindex(*shape[:axis]):
         for start in range(0, shape[axis], step):
             yield outer + (slice(start, start + step),)

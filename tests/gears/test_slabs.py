@@ -19,7 +19,7 @@ UM = 1e-6
 NAMES = ("modal_amplitude", *RESONANCE_OUTPUTS)
 
 
-@pytest.mark.parametrize("shape", [(), (5,), (3, 7), (4, 1, 9), (2, 3, 4, 5)])
+@pytest.mark.parametrize("shape", [(), (5,), (3, 7), (4, 1, 9), (2, 3, 4, 5), (0, 4), (3, 0)])
 @pytest.mark.parametrize("points", [1, 6, 20, 10**6])
 def test_slabs_cover_every_point_once_in_c_order(monkeypatch, shape, points):
     monkeypatch.setattr(slab_module, "SLAB_POINTS", points)
