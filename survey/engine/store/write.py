@@ -28,35 +28,18 @@ import zarr
 from survey.errors import StoreMismatch
 
 from ... import __version__
-from ...gears.names import SYSTEM_AXIS
-from ...gears.schema import PARAMETERS
-from ...spec.duty import LOAD_CASE
 from ..blocks import BlockLayout
 from ..lock import check_lease
 from ..methods import BlockResult
-from ..systems import system_variables
 from .format import (
-    BLOCK_DONE,
-    BLOCK_FAILED,
-    BLOCK_MEANINGS,
-    BLOCK_PARTIAL,
-    BLOCK_PENDING,
-    CHECKSUM,
-    CODECS,
-    POINT_FAILED,
-    POINT_OK,
-    POINT_PENDING,
     RESULTS_VERSION,
-    SAMPLE,
-    array_facts,
     chunk_checksum,
     chunk_key,
     parse_json,
-    recorded_names,
     results_version,
-    stored_names,
 )
 from .read import is_store_folder
+from .template import state_width, template_arrays, write_template
 from .verify import damaged_metadata
 
 __all__ = [
@@ -150,163 +133,6 @@ def _versions() -> dict:
     return found
 
 
-_DIMENSION_ATTRS = {
-    SAMPLE: {"units": "1", "long_name": "row of the sampled design (SALib order)"},
-    SYSTEM_AXIS: {"units": "1", "long_name": "gear system (preset or system file name)"},
-    "mode_index": {"units": "1", "long_name": "mode number, lowest natural frequency first"},
-    "rotational_mode": {"units": "1", "long_name": "rotational mode number (1 = lowest)"},
-    "planet": {"units": "1", "long_name": "planet number"},
-    "mesh_order": {"units": "1", "long_name": "mesh order (multiple of the mesh frequency)"},
-    "time": {
-        "units": "1",
-        "long_name": "recorded sample number (history_time gives it in seconds)",
-    },
-    "mesh_position": {"units": "1", "long_name": "mesh position over one mesh cycle [cycles]"},
-    LOAD_CASE: {"units": "1", "long_name": "load case of the duty cycle"},
-}
-
-
-def _axis_attrs(name: str) -> dict:
-    if name in _DIMENSION_ATTRS:
-        return dict(_DIMENSION_ATTRS[name])
-    p = PARAMETERS[name]
-    return {"units": p.unit, "long_name": p.description}
-
-
-def _template(spec, method, layout: BlockLayout) -> xr.Dataset:
-    """The empty store as a Dataset of lazy variables: coordinates, system quantities,
-    outputs, point status and the block records, with the root attrs."""
-    coords = _coordinates(spec, method)
-    data = _system_data(spec, coords)
-    data.update(_output_data(spec, method, layout))
-    data.update(_status_data(spec, layout))
-    data.update(_block_records(spec, method, layout))
-    return xr.Dataset(data, coords=coords, attrs=_root_attrs(spec, layout))
-
-
-def _coordinates(spec, method) -> dict:
-    """The grid axes, the sampled parameters row by row and the method's coordinates."""
-    coords = {a: xr.Variable(a, np.asarray(v), attrs=_axis_attrs(a)) for a, v in spec.grid.items()}
-    for name, values in spec.sample.items():  # the sampled parameters, row by row
-        coords[name] = xr.Variable(SAMPLE, values, attrs=_axis_attrs(name))
-    for dim, values in method.extra_coords(spec).items():
-        coords[dim] = xr.Variable(dim, values, attrs=_axis_attrs(dim))
-    for name, (dims, values, attrs) in method.coordinates(spec).items():
-        coords[name] = xr.Variable(dims, values, attrs=attrs)
-    return coords
-
-
-def _system_data(spec, coords: dict) -> dict:
-    """The resolved systems' quantities; a dimension of theirs that is no coordinate
-    yet is added to `coords`, numbered from 1."""
-    data = {}
-    for name, (dims, values, attrs) in system_variables(spec).items():
-        data[name] = xr.Variable(dims, values, attrs=attrs)
-        for dim in dims:
-            if dim not in coords:
-                coords[dim] = xr.Variable(
-                    dim, np.arange(1, values.shape[dims.index(dim)] + 1), attrs=_axis_attrs(dim)
-                )
-    return data
-
-
-def _output_data(spec, method, layout: BlockLayout) -> dict:
-    """The method's numeric outputs, NaN, chunked exactly like the blocks."""
-    import dask.array as da  # lazy variables: the template is written without data
-
-    axes, extra, data = list(spec.grid), method.extra_coords(spec), {}
-    for out in method.outputs_for(spec):
-        if out.dtype == "str":
-            continue  # variable-length strings are created with zarr directly (see below)
-        shape = spec.shape + tuple(len(extra[d]) for d in out.extra_dims)
-        chunks = layout.chunks + tuple(len(extra[d]) for d in out.extra_dims)
-        data[out.name] = xr.Variable(
-            axes + list(out.extra_dims),
-            da.full(shape, np.nan, chunks=chunks, dtype=out.dtype),
-            attrs={"units": out.units, "long_name": out.long_name},
-        )
-    return data
-
-
-def _status_data(spec, layout: BlockLayout) -> dict:
-    """The status of each point and of each block, and each block's failed points."""
-    import dask.array as da
-
-    n = layout.n_blocks
-    return {
-        "point_status": xr.Variable(
-            list(spec.grid),
-            da.zeros(spec.shape, chunks=layout.chunks, dtype=np.int8),
-            attrs={
-                "units": "1",
-                "long_name": "status of each design point",
-                "flag_values": [POINT_PENDING, POINT_OK, POINT_FAILED],
-                "flag_meanings": "pending ok failed",
-            },
-        ),
-        "block_status": xr.Variable(
-            "block",
-            da.zeros(n, chunks=1, dtype=np.int8),
-            attrs={
-                "units": "1",
-                "long_name": "status of each block (task)",
-                "flag_values": [BLOCK_PENDING, BLOCK_DONE, BLOCK_PARTIAL, BLOCK_FAILED],
-                "flag_meanings": BLOCK_MEANINGS,
-            },
-        ),
-        "block_failed_points": xr.Variable(
-            "block",
-            da.zeros(n, chunks=1, dtype=np.int64),
-            attrs={"units": "1", "long_name": "failed design points in each block"},
-        ),
-    }
-
-
-def _block_records(spec, method, layout: BlockLayout) -> dict:
-    """Per block: the end state of a sweep segment (when a sweep is cut), the compute
-    time, the lease generation and the checksum record."""
-    import dask.array as da
-
-    n, data = layout.n_blocks, {}
-    width = state_width(spec, method, layout)
-    if width:
-        data["sweep_state"] = xr.Variable(
-            ("block", "state_component"),
-            da.full((n, width), np.nan, chunks=(1, width)),
-            attrs={
-                "units": "m, m/s",
-                "long_name": "end state (x then v, free coordinates, NaN padded) of each "
-                "sweep segment: the next segment starts from it",
-            },
-        )
-    data["block_seconds"] = xr.Variable(
-        "block",
-        da.full(n, np.nan, chunks=1),
-        attrs={"units": "s", "long_name": "compute time of each block"},
-    )
-    data["block_lease"] = xr.Variable(
-        "block",
-        da.zeros(n, chunks=1, dtype=np.int64),
-        attrs={
-            "units": "1",
-            "long_name": "generation of the lease each block was written under "
-            "(one of the store's lease_generations)",
-        },
-    )
-    recorded = recorded_names(method, spec, width)
-    data["block_checksum"] = xr.Variable(
-        ("block", "recorded_array"),
-        da.zeros((n, len(recorded)), chunks=(1, len(recorded)), dtype=np.uint32),
-        attrs={
-            "units": "1",
-            "long_name": "CRC-32 of each chunk of the block with its array name, chunk key "
-            "and the spec hash (arrays in the order of attr `arrays`)",
-            "arrays": " ".join(recorded),
-        },
-    )
-    return data
-
-
 def _root_attrs(spec, layout: BlockLayout) -> dict:
     """What the store holds and who wrote it: the spec, the release, the layout."""
     return {
@@ -336,18 +162,6 @@ def _root_attrs(spec, layout: BlockLayout) -> dict:
     }
 
 
-def state_width(spec, method, layout: BlockLayout) -> int:
-    """Length of a stored sweep state (0 when no sweep is cut into segments)."""
-    cut = any(
-        c < n
-        for a, c, n in zip(layout.axes, layout.chunks, layout.shape, strict=True)
-        if a in method.sequential_axes
-    )
-    if not cut:
-        return 0
-    return 2 * max(9 + 3 * spec.base_system(name).n_planets for name in spec.system_names)
-
-
 def record_lease(path, generation: int) -> None:
     """Add the lease `generation` to the store's own (before the run writes a block)."""
     with _quiet():
@@ -359,64 +173,14 @@ def record_lease(path, generation: int) -> None:
 def create_store(path, spec, method, layout: BlockLayout) -> None:
     """Write the empty store (template) at `path`, replacing anything there."""
     path = Path(path)
-    template = _template(spec, method, layout)  # anything that can fail, before deleting
+    # anything that can fail, before deleting
+    arrays, coordinates = template_arrays(spec, method, layout)
+    attrs = _root_attrs(spec, layout)
+    if coordinates:  # non-dimension coordinates along no data variable (xarray's rule)
+        attrs["coordinates"] = coordinates
     if path.exists():
         shutil.rmtree(path)
-    with _quiet(), zarr.config.set({"array.write_empty_chunks": True}):
-        # Blosc lz4 with byte shuffle: 1.6x faster to write than zarr's default zstd and
-        # 28 % smaller on these float64 fields (benchmarks/RESULTS.md, Engine overhead).
-        encoding = {name: {"compressors": CODECS} for name in template.variables}
-        template.to_zarr(
-            path,
-            mode="w",
-            compute=False,
-            zarr_format=3,
-            consolidated=False,
-            encoding=encoding,
-            write_empty_chunks=True,
-        )
-        group = zarr.open_group(path, mode="r+")
-        extra = method.extra_coords(spec)
-        strings = [
-            (
-                o.name,
-                list(spec.grid) + list(o.extra_dims),
-                o.units,
-                o.long_name,
-                layout.chunks + tuple(len(extra[d]) for d in o.extra_dims),
-            )
-            for o in method.outputs_for(spec)
-            if o.dtype == "str"
-        ]
-        strings.append(("block_error", ["block"], "1", "error message of each block", (1,)))
-        for name, dims, units, long_name, chunks in strings:
-            shape = tuple(
-                len(spec.grid[d]) if d in spec.grid else len(extra.get(d, ())) for d in dims
-            )
-            if name == "block_error":
-                shape = (layout.n_blocks,)
-            array = group.create_array(
-                name,
-                shape=shape,
-                chunks=chunks,
-                dtype=str,
-                fill_value="",
-                dimension_names=dims,
-                compressors=[CHECKSUM],
-            )
-            array.attrs.update({"units": units, "long_name": long_name})
-        per_block = set(stored_names(method, spec)) | {"sweep_state"}
-        group.attrs["array_manifest"] = json.dumps(
-            {
-                name: {
-                    **array_facts(parse_json(path / name / "zarr.json")),
-                    "per_block": name in per_block,
-                }
-                for name in sorted(group.array_keys())
-            }
-        )  # verify checks every array against it: names, dtypes, shapes and units
-        group.attrs["template_complete"] = 1
-        zarr.consolidate_metadata(path)
+    write_template(path, arrays, attrs)
 
 
 def open_store_for(path, spec, overwrite: bool) -> bool:
