@@ -18,6 +18,18 @@ from tests.engine.template_reference import (
 
 RECORDED = references()
 TEXTS = spec_texts()
+# In the default run, one spec of each kind of array the template holds: a scalar
+# coordinate on every output (perturbation), sampled rows, a system axis of strings, a
+# cut sweep's state (time domain), load-case coordinates, the modes method; every other
+# recorded spec runs nightly (-m slow).
+DEFAULT = {
+    "reduced/quickstart",
+    "reduced/sensitivity",
+    "reduced/compare_systems",
+    "extra/sweep_cut",
+    "extra/duty_cycle",
+    "extra/modes_ring_fixed",
+}
 
 
 def _differences(want: dict, have: dict, where: str = "") -> list[str]:
@@ -34,7 +46,13 @@ def _differences(want: dict, have: dict, where: str = "") -> list[str]:
     return [] if want == have else [f"{where}: recorded {want!r}, written {have!r}"]
 
 
-@pytest.fixture(scope="module", params=sorted(RECORDED["templates"]))
+@pytest.fixture(
+    scope="module",
+    params=[
+        name if name in DEFAULT else pytest.param(name, marks=pytest.mark.slow)
+        for name in sorted(RECORDED["templates"])
+    ],
+)
 def template(request, tmp_path_factory):
     name = request.param
     store = write_template(TEXTS[name], tmp_path_factory.mktemp("template"))
@@ -76,3 +94,56 @@ def test_the_same_dataset(template):
     for variable, key in facts.items():
         differ += _differences(RECORDED["table"][recorded[variable]], table[key], variable)
     assert differ == []
+
+
+def test_a_coordinate_along_no_data_variable_is_named_by_the_root(tmp_path):
+    """xarray's rule for what no spec makes yet (a non-dimension coordinate whose dims
+    no data variable has), checked against xarray's own `to_zarr` of the same Dataset:
+    the same documents and chunks, and the same Dataset read back."""
+    import json
+
+    import numpy as np
+    import xarray as xr
+
+    from survey.engine.store.format import CODECS
+    from survey.engine.store.template import TemplateArray, _described, write_template
+
+    x, lone, scalar = np.arange(3.0), np.array([4, 5]), np.array(2.0)
+    arrays = {
+        "x": TemplateArray(("x",), x.shape, x.dtype, {"units": "m"}, values=x, coordinate=True),
+        "lone": TemplateArray(("y",), (2,), lone.dtype, {}, values=lone, coordinate=True),
+        "scalar": TemplateArray((), (), scalar.dtype, {}, values=scalar, coordinate=True),
+        "v": TemplateArray(("x",), x.shape, x.dtype, {"units": "s"}, values=2 * x),
+    }
+    described, root = _described(arrays)
+    assert root == "lone"
+    write_template(tmp_path / "new.zarr", described, {"coordinates": root, "template_complete": 0})
+    ds = xr.Dataset(
+        {"v": ("x", 2 * x, {"units": "s"})},
+        coords={"x": ("x", x, {"units": "m"}), "lone": ("y", lone), "scalar": ((), scalar)},
+    )
+    encoding = {name: {"compressors": CODECS} for name in ds.variables}
+    ds.to_zarr(tmp_path / "old.zarr", zarr_format=3, consolidated=False, encoding=encoding)
+    for name in arrays:
+        old, new = (
+            json.loads((tmp_path / s / name / "zarr.json").read_text())
+            for s in ("old.zarr", "new.zarr")
+        )
+        assert new == old, name
+    chunks = {
+        s: {
+            f.relative_to(tmp_path / s): f.read_bytes()
+            for f in (tmp_path / s).rglob("*")
+            if f.is_file() and f.name != "zarr.json"
+        }
+        for s in ("old.zarr", "new.zarr")
+    }
+    assert len(chunks["old.zarr"]) == len(arrays)  # one chunk each
+    assert chunks["new.zarr"] == chunks["old.zarr"]
+    old_root = json.loads((tmp_path / "old.zarr" / "zarr.json").read_text())["attributes"]
+    assert old_root == {"coordinates": "lone"}
+    with (
+        xr.open_zarr(tmp_path / "old.zarr", consolidated=False) as old,
+        xr.open_zarr(tmp_path / "new.zarr") as new,
+    ):
+        xr.testing.assert_identical(new.drop_attrs(deep=False), old.drop_attrs(deep=False))

@@ -48,12 +48,16 @@ from .format import (
     recorded_names,
 )
 
-__all__ = ["ROOT", "TemplateArray", "state_width", "template_arrays", "write_template"]
+__all__ = ["TemplateArray", "state_width", "template_arrays", "write_template"]
 
-# Blosc lz4 with byte shuffle: 1.6x faster to write than zarr's default zstd and 28 %
-# smaller on these float64 fields (benchmarks/RESULTS.md, Engine overhead); a string
-# array made by the blocks carries the checksum only.
+# Every array's chunks: Blosc lz4 with byte shuffle, 1.6x faster to write than zarr's
+# default zstd and 28 % smaller on these float64 fields (benchmarks/RESULTS.md, Engine
+# overhead), then the checksum (CODECS); the string arrays the blocks fill carry the
+# checksum only.
 _STRING_CODECS = (CHECKSUM,)
+# A float array's `_FillValue` attr as xarray encodes it: NaN's little-endian float64
+# bytes in base64.
+_NAN_FILL = base64.standard_b64encode(struct.pack("<d", np.nan)).decode()
 ROOT = "zarr.json"  # the root group's metadata document
 
 _DIMENSION_ATTRS = {
@@ -259,10 +263,10 @@ def template_arrays(spec, method, layout: BlockLayout) -> tuple[dict[str, Templa
 
 
 def _described(arrays: dict[str, TemplateArray]) -> tuple[dict[str, TemplateArray], str]:
-    """`arrays` with their CF attrs (xarray's rules): `coordinates` on each linked data
-    variable, the non-dimension coordinates whose dims are among its own (in name
-    order), then `_FillValue` (the little-endian bytes of NaN in base64) on each float
-    array; the non-dimension coordinates on no data variable, for the root."""
+    """`arrays` with the attrs `to_zarr` adds (xarray's CF rules): `coordinates` on
+    each linked data variable, the non-dimension coordinates whose dims are among its
+    own (in name order), then `_FillValue` on each float array; and the non-dimension
+    coordinates on no data variable (the root's `coordinates`)."""
     free = {n: a for n, a in arrays.items() if a.coordinate and n not in a.dims}
     unplaced = set(free)
     out = {}
@@ -274,7 +278,7 @@ def _described(arrays: dict[str, TemplateArray]) -> tuple[dict[str, TemplateArra
                 attrs["coordinates"] = " ".join(along)
                 unplaced -= set(along)
         if array.fill_value is not None:
-            attrs["_FillValue"] = base64.standard_b64encode(struct.pack("<d", np.nan)).decode()
+            attrs["_FillValue"] = _NAN_FILL
         out[name] = replace(array, attrs={k: _json_value(v) for k, v in attrs.items()})
     return out, " ".join(sorted(unplaced))
 
