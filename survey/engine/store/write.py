@@ -9,6 +9,7 @@ same bytes twice.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import datetime as _dt
 import importlib.metadata
@@ -24,6 +25,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 import zarr
+from zarr.api.asynchronous import open_group
+from zarr.core.sync import sync
 
 from survey.errors import StoreMismatch
 
@@ -321,57 +324,65 @@ def write_block(
     lease_file, token, generation = lease or (None, None, 0)
     if lease_file is not None:
         check_lease(lease_file, token)
-    group = _Written(zarr.open_group(path, mode="r+"))
+    # each step in one pass of zarr's event loop, its writes at once
+    commit = sync(
+        _write_records(str(path), layout, block, result, (status, message, seconds, generation))
+    )
+    if lease_file is not None:
+        check_lease(lease_file, token)  # last fence before the commit
+    sync(commit.setitem(slice(block, block + 1), status))
+
+
+async def _write_records(path, layout, block, result, entries):
+    """Every write of block `block` but its status entry: its region and its entries
+    (`entries`: status, message, seconds, lease generation), then its checksum record
+    and compute time. Returns `block_status`, to commit the block with."""
+    status, message, seconds, generation = entries
+    group = await open_group(store=path, mode="r+")
     spec_hash = group.attrs["spec_hash"]
     region = layout.region(block)
     entry = (slice(block, block + 1),)
     writes = [(name, region, values) for name, values in result.outputs.items()]
     writes.append(("point_status", region, result.status))
-    if "sweep_state" in group:  # NaN without an end state (a failed segment)
-        row = np.full(group["sweep_state"].shape[1], np.nan)
-        if result.state is not None:
-            row[: result.state.size] = result.state
-        writes.append(("sweep_state", entry, row[None, :]))
+    has_state, has_record = await asyncio.gather(
+        group.contains("sweep_state"), group.contains("block_checksum")
+    )
     writes += [
         ("block_failed_points", entry, np.array([result.n_failed])),
         ("block_error", entry, np.array([message[:2000]], dtype=object)),
         ("block_lease", entry, np.array([generation])),
     ]
-    commit = ("block_status", entry, np.array([status]))
-    checksums = {}
-    for name, where, values in [*writes, commit]:
-        target = group[name]
+    names = [name for name, _, _ in writes] + ["block_status", "block_seconds"]
+    names += (["sweep_state"] if has_state else []) + (["block_checksum"] if has_record else [])
+    # every chunk is written, also one of the fill value only (see CHECKSUM); set per
+    # array, not by `zarr.config.set`, whose global setting blocks written at once in
+    # threads of one process would undo for each other
+    opened = await asyncio.gather(*(group.getitem(name) for name in names))
+    config = {"write_empty_chunks": True}
+    arrays = {n: a.with_config(config) for n, a in zip(names, opened, strict=True)}
+    if has_state:  # NaN without an end state (a failed segment)
+        row = np.full(arrays["sweep_state"].shape[1], np.nan)
+        if result.state is not None:
+            row[: result.state.size] = result.state
+        writes.append(("sweep_state", entry, row[None, :]))
+    stored, checksums = [], {}
+    for name, where, values in [*writes, ("block_status", entry, np.array([status]))]:
+        target = arrays[name]
         where = where + (slice(None),) * (target.ndim - len(where))
         shape = tuple(len(range(*s.indices(n))) for s, n in zip(where, target.shape, strict=True))
-        stored = np.broadcast_to(np.asarray(values, dtype=_stored_dtype(target)), shape)
+        values = np.broadcast_to(np.asarray(values, dtype=_stored_dtype(target)), shape)
         key = chunk_key(where, target.chunks, target.ndim)
-        checksums[name] = chunk_checksum(name, key, spec_hash, stored)
-        if name != "block_status":  # the commit mark goes last
-            target[where] = stored
-    if "block_checksum" in group:
-        record = group["block_checksum"]
-        names = record.attrs["arrays"].split()
-        record[block] = np.array([checksums.get(n, 0) for n in names], dtype=np.uint32)
-    group["block_seconds"][block : block + 1] = seconds
-    if lease_file is not None:
-        check_lease(lease_file, token)  # last fence before the commit
-    group["block_status"][block : block + 1] = status
-
-
-class _Written:
-    """A store's group whose arrays write every chunk, also one of the fill value
-    only (see CHECKSUM). Set per array, not by `zarr.config.set`, whose global setting
-    blocks written at once in threads of one process would undo for each other."""
-
-    def __init__(self, group):
-        self.group = group
-        self.attrs = group.attrs
-
-    def __contains__(self, name: str) -> bool:
-        return name in self.group
-
-    def __getitem__(self, name: str):
-        return self.group[name].with_config({"write_empty_chunks": True})
+        checksums[name] = chunk_checksum(name, key, spec_hash, values)
+        stored.append((target, where, values))
+    # the commit mark (block_status, last in `stored`) goes last
+    await asyncio.gather(*(target.setitem(where, values) for target, where, values in stored[:-1]))
+    last = [arrays["block_seconds"].setitem(slice(block, block + 1), seconds)]
+    if has_record:
+        record = arrays["block_checksum"]
+        sums = [checksums.get(n, 0) for n in record.attrs["arrays"].split()]
+        last.append(record.setitem(block, np.array(sums, dtype=np.uint32)))
+    await asyncio.gather(*last)
+    return arrays["block_status"]
 
 
 def _stored_dtype(array):
