@@ -127,13 +127,25 @@ def _dependencies() -> list[str]:
 
 
 def _versions() -> dict:
-    found = {"python": platform.python_version()}
-    for name in _dependencies():
-        try:
-            found[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            found[name] = ""
-    return found
+    return {"python": platform.python_version()} | {n: _version(n) for n in _dependencies()}
+
+
+def _version(name: str) -> str:
+    """The installed version of the distribution `name` ("" if it is not installed),
+    read from the header of its metadata file: `importlib.metadata.version` parses the
+    whole file (long description and all) with the email package, 15x slower in a
+    fresh process."""
+    try:
+        found = importlib.metadata.distribution(name)
+    except importlib.metadata.PackageNotFoundError:
+        return ""
+    for line in (found.read_text("METADATA") or found.read_text("PKG-INFO") or "").splitlines():
+        if not line:
+            break  # the header ends at the first empty line
+        field, _, value = line.partition(":")
+        if field.strip().lower() == "version":
+            return value.strip()
+    return found.version
 
 
 def _root_attrs(spec, layout: BlockLayout) -> dict:
