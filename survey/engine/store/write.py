@@ -20,12 +20,15 @@ import shutil
 import subprocess
 import tomllib
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 import zarr
 from zarr.api.asynchronous import open_group
+from zarr.core.group import ConsolidatedMetadata
+from zarr.core.metadata.v3 import ArrayV3Metadata
 from zarr.core.sync import sync
 
 from survey.errors import StoreMismatch
@@ -403,14 +406,47 @@ def _stored_dtype(array):
 
 
 def finish_store(path, run_record: dict) -> None:
-    """Append a run record to attrs and refresh the consolidated metadata."""
-    with _quiet():
-        group = zarr.open_group(path, mode="r+")
-        runs = json.loads(group.attrs.get("runs", "[]"))
-        runs.append(run_record)
-        group.attrs["runs"] = json.dumps(runs)
-        group.attrs["finished"] = run_record.get("finished", "")
-        zarr.consolidate_metadata(path)
+    """Append a run record to attrs and refresh the consolidated metadata, the root
+    written once. The arrays' metadata documents are read from their files and parsed
+    as zarr parses them (its `consolidate_metadata` makes an array object of each
+    through the store: twice as slow); a store with a group below its root is left to
+    zarr."""
+    path = Path(path)
+    arrays = _array_metadata(path)
+    if arrays is None:
+        with _quiet():
+            group = zarr.open_group(path, mode="r+")
+            group.attrs.update(_with_run(group.attrs, run_record))
+            zarr.consolidate_metadata(path)
+        return
+    sync(_finish(str(path), run_record, arrays))
+
+
+def _with_run(attrs, run_record: dict) -> dict:
+    """The root attrs `runs` and `finished` once `run_record` is appended."""
+    runs = json.loads(attrs.get("runs", "[]"))
+    runs.append(run_record)
+    return {"runs": json.dumps(runs), "finished": run_record.get("finished", "")}
+
+
+def _array_metadata(path: Path) -> dict | None:
+    """name -> metadata of every array below the root (None if a group is among them)."""
+    found = {}
+    for entry in path.iterdir():
+        document = entry / "zarr.json"
+        if entry.is_dir() and document.is_file():
+            found[entry.name] = json.loads(document.read_bytes())
+    if any(d.get("node_type") != "array" for d in found.values()):
+        return None
+    return {name: ArrayV3Metadata.from_dict(d) for name, d in found.items()}
+
+
+async def _finish(path: str, run_record: dict, arrays: dict) -> None:
+    group = await open_group(store=path, mode="r+", use_consolidated=False)
+    attrs = {**group.attrs, **_with_run(group.attrs, run_record)}
+    consolidated = ConsolidatedMetadata(metadata=arrays)
+    metadata = replace(group.metadata, attributes=attrs, consolidated_metadata=consolidated)
+    await replace(group, metadata=metadata)._save_metadata()
 
 
 def consolidate(path) -> None:
