@@ -147,3 +147,34 @@ def test_a_coordinate_along_no_data_variable_is_named_by_the_root(tmp_path):
         xr.open_zarr(tmp_path / "new.zarr") as new,
     ):
         xr.testing.assert_identical(new.drop_attrs(deep=False), old.drop_attrs(deep=False))
+
+
+@pytest.mark.parametrize("files", [1, 30, 150], ids=lambda n: f"after {n} files")
+def test_an_interrupted_template_is_written_again(tmp_path, monkeypatch, files):
+    """A run killed while its template is written (here: between two of its files)
+    leaves a store the next run replaces, never one it refuses as foreign."""
+    from pathlib import Path
+
+    from tests.engine_helpers import assert_complete, run_here, write
+
+    spec = write(tmp_path / "s.toml", TEXTS["reduced/quickstart"])
+    store = tmp_path / "s.zarr"
+    made, mkdir = [], Path.mkdir
+
+    def interrupted(self, *args, **kwargs):
+        # a folder for each file of the store, the store's own before its first file
+        if self.is_relative_to(store):
+            if len(made) == files:
+                raise KeyboardInterrupt  # as Ctrl-C between two files
+            made.append(self)
+        mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_here(spec, store)
+    monkeypatch.undo()
+    written = [f for f in store.rglob("*") if f.is_file()]
+    assert len(written) == files  # the root's first document and the files after it
+    assert (store / "zarr.json").is_file()
+    assert run_here(spec, store) == 0
+    assert_complete(store)

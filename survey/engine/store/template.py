@@ -339,11 +339,13 @@ async def _array(root, name: str, array: TemplateArray, dtype):
 
 
 def _write_files(folder: Path, files: dict, unfinished) -> None:
-    """The root's first document, every array's files, then the root's last document
-    (written whole under a temporary name, then renamed)."""
+    """The root's first document, every array's document, their chunks, then the
+    root's last document (written whole under a temporary name, then renamed). An
+    array's folder holds its document before anything else, as `check_replaceable`
+    expects of a store that may be replaced."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / ROOT).write_bytes(unfinished.to_bytes())
-    for key in sorted(files.keys() - {ROOT}):
+    for key in sorted(files.keys() - {ROOT}, key=lambda k: (not k.endswith(ROOT), k)):
         target = folder / key
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(files[key].to_bytes())
