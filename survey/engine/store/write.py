@@ -1,6 +1,6 @@
 """The survey store: a zarr 3 group that `xarray.open_zarr` reads.
 
-A template is written first (coordinates, attrs, empty variables chunked
+A template is written first (template.py: coordinates, attrs, empty variables chunked
 exactly like the blocks); each task then writes its own chunk-aligned region
 and, last, its entry of `block_status`, so a block is done only once all of
 its data is on disk. Writes are idempotent: a task that runs twice writes the
