@@ -17,10 +17,13 @@ import contextlib
 import json
 import tomllib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 import zarr
+
+if TYPE_CHECKING:  # xarray (with pandas, 0.5 s) is imported by the readers that use it
+    import xarray as xr
 
 from survey.errors import DamagedStore, PartialStore, SurveyError, UnreadableStore
 
@@ -135,6 +138,8 @@ def open_store(path, partial: bool = False, whole: bool = False) -> xr.Dataset:
         check_metadata(path)
     refuse_damaged(path, chunks=whole)  # DamagedStore names what verify found
     with reading(path):
+        import xarray as xr
+
         ds = xr.open_zarr(path)
         require_attrs(path, ds.attrs)
         if not whole:
@@ -246,6 +251,8 @@ def read_attrs(path) -> dict | None:
 def open_written(path) -> xr.Dataset:
     """The store (or group) at `path` that this run has just written, as a lazy
     Dataset, without the checks of `open_store` (use as a context manager)."""
+    import xarray as xr
+
     return xr.open_zarr(path, consolidated=False)
 
 

@@ -22,9 +22,9 @@ import tomllib
 import warnings
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 import zarr
 from zarr.api.asynchronous import open_group
 from zarr.core.group import ConsolidatedMetadata
@@ -32,6 +32,9 @@ from zarr.core.metadata.v3 import ArrayV3Metadata
 from zarr.core.sync import sync
 
 from survey.errors import StoreMismatch
+
+if TYPE_CHECKING:  # write_dataset's argument; the template and the blocks need no xarray
+    import xarray as xr
 
 from ... import __version__
 from ..blocks import BlockLayout
