@@ -17,6 +17,40 @@ import xarray as xr
 
 SUMMARY = re.compile(r"([\d,]+) blocks computed, ([\d,]+) resumed")
 
+
+def small_spec(stiffnesses: int) -> str:
+    """A small perturbation survey: `stiffnesses` sun-planet stiffness values (a
+    per-system axis, so its blocks are cut along it) x 3 relief amounts."""
+    return f"""\
+name = "small"
+method = "perturbation"
+system = "bahk2013-1"
+
+[parameters]
+damping_ratio = 0.03
+
+[grid]
+sun_planet_stiffness = {{ start = 4e8, stop = 8e8, num = {stiffnesses} }}
+sun_tpm_amount = [0.0, 20e-6, 40e-6]
+"""
+
+
+# One time-domain sweep of 6 speed points, short cycles: a single block (one segment).
+ONE_SWEEP = """
+name = "sweep"
+method = "timedomain"
+system = "bahk2013-1"
+
+[parameters]
+cycles = 12
+record_cycles = 4
+steady_tolerance = 0.0
+segment_points = 6
+
+[grid]
+mesh_frequency = { start = "1.5 kHz", stop = "1.75 kHz", num = 6 }
+"""
+
 OUTPUTS = (
     "natural_frequency",
     "sun_rotation_peak",

@@ -20,7 +20,15 @@ from survey.cli import main
 from survey.engine.run import prepare
 from survey.engine.store.read import read_block_status
 from survey.spec.model import parse_spec
-from tests.engine_helpers import OUTPUTS, assert_same_store, cli, run_here, summary, write
+from tests.engine_helpers import (
+    OUTPUTS,
+    assert_same_store,
+    cli,
+    run_here,
+    small_spec,
+    summary,
+    write,
+)
 
 # 20 blocks of ~0.2-0.3 s each: sun_planet_stiffness is a per-system (group) axis,
 # the relief start and amount are vectorised inside each group.
@@ -36,18 +44,7 @@ sun_tpm_amount = [0.0, 10e-6, 20e-6, 40e-6]
 """
 
 # 3 blocks, ~0.8 s in one process.
-SMALL_SPEC = """\
-name = "small"
-method = "perturbation"
-system = "bahk2013-1"
-
-[parameters]
-damping_ratio = 0.03
-
-[grid]
-sun_planet_stiffness = { start = 4e8, stop = 8e8, num = 340 }
-sun_tpm_amount = [0.0, 20e-6, 40e-6]
-"""
+SMALL_SPEC = small_spec(340)
 
 # Each grid value is valid on its own with the fixed relief start (the spec check
 # passes), but contact ratio 1.1 with a tip at 41 or 43 deg makes the relief

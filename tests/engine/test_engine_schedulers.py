@@ -20,6 +20,7 @@ from survey.cli import main
 from survey.engine.schedulers import jobqueue_cluster
 from survey.engine.store.read import read_block_status
 from tests.engine_helpers import (
+    ONE_SWEEP,
     assert_complete,
     assert_same_store,
     cli,
@@ -381,20 +382,6 @@ def test_a_block_finishing_on_a_closing_worker_stays_in_its_pool():
     assert _stayed == [(True, True)]
 
 
-SWEEP_SPEC = """\
-name = "closing"
-method = "timedomain"
-system = "bahk2013-1"
-[parameters]
-damping_ratio = 0.05
-cycles = 4
-record_cycles = 2
-steady_tolerance = 0.0
-[grid]
-mesh_frequency = { start = "2200 Hz", stop = "2000 Hz", num = 6 }
-"""
-
-
 def test_a_block_whose_worker_closes_stops_within_a_point_and_writes_nothing(
     tmp_path, monkeypatch
 ):
@@ -411,7 +398,7 @@ def test_a_block_whose_worker_closes_stops_within_a_point_and_writes_nothing(
     from survey.spec.model import parse_spec
 
     assert not worker_closing()  # not on a Dask worker
-    spec = parse_spec(SWEEP_SPEC)
+    spec = parse_spec(ONE_SWEEP)
     method = METHODS[spec.method]
     layout = plan_blocks(spec, method)
     store = tmp_path / "closing.zarr"

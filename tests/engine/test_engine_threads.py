@@ -12,21 +12,10 @@ import pytest
 from survey.engine import schedulers
 from survey.engine.run import run_survey
 from survey.engine.schedulers import choose_scheduler, open_executor, release_core
-from tests.engine_helpers import assert_same_store
+from tests.engine_helpers import assert_same_store, small_spec
 
 # 2 blocks (sun_planet_stiffness is a per-system axis).
-PERTURBATION = """\
-name = "small"
-method = "perturbation"
-system = "bahk2013-1"
-
-[parameters]
-damping_ratio = 0.03
-
-[grid]
-sun_planet_stiffness = { start = 4e8, stop = 8e8, num = 200 }
-sun_tpm_amount = [0.0, 20e-6, 40e-6]
-"""
+PERTURBATION = small_spec(200)
 
 # Two sweeps of 9 speeds, each in 3 chained segments (6 blocks): a segment starts from
 # the end state its previous segment stored.

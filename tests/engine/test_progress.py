@@ -12,22 +12,7 @@ import survey.engine.progress as progress
 import survey.engine.run as run
 from survey.engine.progress import Progress, new_topic, reporter
 from survey.spec.model import parse_spec
-
-# One sweep of 6 speed points, short cycles: a single block (one segment).
-SWEEP = """
-name = "sweep"
-method = "timedomain"
-system = "bahk2013-1"
-
-[parameters]
-cycles = 12
-record_cycles = 4
-steady_tolerance = 0.0
-segment_points = 6
-
-[grid]
-mesh_frequency = { start = "1.5 kHz", stop = "1.75 kHz", num = 6 }
-"""
+from tests.engine_helpers import ONE_SWEEP
 
 # Perturbation, one block of 8 systems (sun_planet_stiffness is a per-system axis).
 GROUPS = """
@@ -67,7 +52,7 @@ def bar(monkeypatch):
 
 @pytest.mark.parametrize(
     "text, updates",
-    [(SWEEP, [1, 1, 1, 1, 1, 1]), (GROUPS, [3] * 8)],
+    [(ONE_SWEEP, [1, 1, 1, 1, 1, 1]), (GROUPS, [3] * 8)],
     ids=["sweep points", "groups"],
 )
 def test_a_single_block_advances_the_bar_point_by_point(text, updates, bar, tmp_path):
